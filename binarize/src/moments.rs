@@ -106,8 +106,78 @@ struct RowSums {
     s3: f64,
 }
 
-/// Widest row whose sums are exact in u64: sum w u^3 < 255 * W^4 / 4 < 2^64.
+/// `(sum u^0, sum u^1, sum u^2, sum u^3)` over `u in 0..n`, in closed form
+/// (Faulhaber): n, n(n-1)/2, (n-1)n(2n-1)/6, (n(n-1)/2)^2. Exact in u128 for any
+/// `n < 2^32`.
+fn power_prefix(n: u64) -> [u128; 4] {
+    let n = u128::from(n);
+    let s1 = n * n.saturating_sub(1) / 2;
+    let s2 = n.saturating_sub(1) * n * (2 * n).saturating_sub(1) / 6;
+    [n, s1, s2, s1 * s1]
+}
+
+/// Row sums of a binary predicate, by runs: each run `a..b` of selected pixels
+/// adds `prefix(b) - prefix(a)`, so the per-pixel work is only the test, and the
+/// sums are exact whatever the width.
+fn binary_row_sums(row: &[u8], selected: impl Fn(u8) -> bool) -> RowSums {
+    let mut acc = [0u128; 4];
+    let mut u = 0usize;
+    while u < row.len() {
+        let Some(a) = row[u..].iter().position(|&g| selected(g)) else {
+            break;
+        };
+        let a = u + a;
+        let b = row[a..]
+            .iter()
+            .position(|&g| !selected(g))
+            .map_or(row.len(), |len| a + len);
+        let (pa, pb) = (power_prefix(a as u64), power_prefix(b as u64));
+        for k in 0..4 {
+            acc[k] += pb[k] - pa[k];
+        }
+        u = b;
+    }
+    RowSums {
+        s0: acc[0] as f64,
+        s1: acc[1] as f64,
+        s2: acc[2] as f64,
+        s3: acc[3] as f64,
+    }
+}
+
+/// Widest row whose intensity-weighted sums are exact in u64:
+/// sum w u^3 < 255 * W^4 / 4 < 2^64.
 const EXACT_ROW_WIDTH: usize = 8192;
+
+/// Row sums with each pixel weighted by its grey value.
+fn weighted_row_sums(row: &[u8]) -> RowSums {
+    if row.len() <= EXACT_ROW_WIDTH {
+        let (mut s0, mut s1, mut s2, mut s3) = (0u64, 0u64, 0u64, 0u64);
+        for (u, &g) in (0u64..).zip(row) {
+            let w = u64::from(g);
+            s0 += w;
+            s1 += w * u;
+            s2 += w * u * u;
+            s3 += w * u * u * u;
+        }
+        RowSums {
+            s0: s0 as f64,
+            s1: s1 as f64,
+            s2: s2 as f64,
+            s3: s3 as f64,
+        }
+    } else {
+        let mut s = RowSums::default();
+        for (u, &g) in (0u64..).zip(row) {
+            let (w, u) = (f64::from(g), u as f64);
+            s.s0 += w;
+            s.s1 += w * u;
+            s.s2 += w * u * u;
+            s.s3 += w * u * u * u;
+        }
+        s
+    }
+}
 
 impl Moments {
     /// Moments of a binary mask: every non-zero pixel weighs 1 (OpenCV's
@@ -117,7 +187,7 @@ impl Moments {
     where
         C: Deref<Target = [u8]>,
     {
-        Self::accumulate(mask, |g| u64::from(g != 0))
+        Self::accumulate(mask, |row| binary_row_sums(row, |g| g != 0))
     }
 
     /// Moments of a grey image with each pixel weighted by its value (OpenCV's
@@ -127,7 +197,7 @@ impl Moments {
     where
         C: Deref<Target = [u8]>,
     {
-        Self::accumulate(image, u64::from)
+        Self::accumulate(image, weighted_row_sums)
     }
 
     /// Moments of the pixels strictly above `level`, computed straight from the
@@ -138,10 +208,13 @@ impl Moments {
     where
         C: Deref<Target = [u8]>,
     {
-        Self::accumulate(image, |g| u64::from(g > level))
+        Self::accumulate(image, |row| binary_row_sums(row, |g| g > level))
     }
 
-    fn accumulate<C>(image: &ImageBuffer<Luma<u8>, C>, weight: impl Fn(u8) -> u64 + Sync) -> Self
+    fn accumulate<C>(
+        image: &ImageBuffer<Luma<u8>, C>,
+        row_sums: impl Fn(&[u8]) -> RowSums + Sync + Send,
+    ) -> Self
     where
         C: Deref<Target = [u8]>,
     {
@@ -151,37 +224,8 @@ impl Moments {
             return Self::default();
         }
         let raw = &image.as_raw()[..width * height];
-        // Each row's sums of w, w u, w u^2, w u^3 are exact integers (for rows up to
-        // EXACT_ROW_WIDTH pixels); rows are then
-        // combined with their v powers in f64 (as OpenCV combines its tiles).
-        let row_sums = |row: &[u8]| {
-            if row.len() <= EXACT_ROW_WIDTH {
-                let (mut s0, mut s1, mut s2, mut s3) = (0u64, 0u64, 0u64, 0u64);
-                for (u, &g) in (0u64..).zip(row) {
-                    let w = weight(g);
-                    s0 += w;
-                    s1 += w * u;
-                    s2 += w * u * u;
-                    s3 += w * u * u * u;
-                }
-                RowSums {
-                    s0: s0 as f64,
-                    s1: s1 as f64,
-                    s2: s2 as f64,
-                    s3: s3 as f64,
-                }
-            } else {
-                let mut s = RowSums::default();
-                for (u, &g) in (0u64..).zip(row) {
-                    let (w, u) = (weight(g) as f64, u as f64);
-                    s.s0 += w;
-                    s.s1 += w * u;
-                    s.s2 += w * u * u;
-                    s.s3 += w * u * u * u;
-                }
-                s
-            }
-        };
+        // Each row's power sums are exact integers; rows are then combined with
+        // their v powers in f64 (as OpenCV combines its tiles).
         let fold_row = |mut m: Self, (v, s): (usize, RowSums)| {
             let v = v as f64;
             let (s0, s1, s2, s3) = (s.s0, s.s1, s.s2, s.s3);
@@ -373,6 +417,26 @@ mod tests {
         let above = Moments::from_gray_above(&g, 100);
         let mask = crate::threshold(&g, 100);
         assert_eq!(above, Moments::from_mask(&mask));
+    }
+
+    #[test]
+    fn run_sums_match_per_pixel_sums() {
+        let row: Vec<u8> = (0..300u32)
+            .map(|i| if (i * 7919) % 13 < 6 { 255 } else { 0 })
+            .collect();
+        let s = binary_row_sums(&row, |g| g != 0);
+        let mut e = [0u64; 4];
+        for (u, &g) in (0u64..).zip(&row) {
+            if g != 0 {
+                e[0] += 1;
+                e[1] += u;
+                e[2] += u * u;
+                e[3] += u * u * u;
+            }
+        }
+        assert_eq!([s.s0, s.s1, s.s2, s.s3], e.map(|x| x as f64));
+        let all = binary_row_sums(&[1; 5], |g| g != 0);
+        assert_eq!([all.s0, all.s1, all.s2, all.s3], [5.0, 10.0, 30.0, 100.0]);
     }
 
     #[test]
