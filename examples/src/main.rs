@@ -27,11 +27,14 @@ enum Command {
     /// Grey-scale an image, threshold it, and print the threshold and the
     /// foreground's centroid.
     Threshold(cmd::threshold::Args),
+    /// Solve a DIMACS max-flow file and print the flow and timings.
+    Maxflow(cmd::maxflow::Args),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Threshold(args) => cmd::threshold::run(&args),
+        Command::Maxflow(args) => cmd::maxflow::run(&args),
     }
 }
 

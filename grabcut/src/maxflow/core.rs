@@ -1,0 +1,626 @@
+//! The Boykov-Kolmogorov algorithm, written once for every topology.
+//!
+//! Boykov & Kolmogorov, "An experimental comparison of min-cut/max-flow algorithms
+//! for energy minimization in vision", PAMI 2004. Two search trees, S rooted at the
+//! source and T at the sink, are grown from *active* nodes; when they touch, the
+//! path found is augmented by its bottleneck; nodes whose tree arc saturates become
+//! *orphans* and are re-adopted (or freed). The trees survive from one augmentation
+//! to the next. Each node caches its distance to its terminal (`dist`), valid when
+//! its time stamp `ts` equals the current `time`; the adoption test walks up only
+//! until it meets a stamped node, and picks the closest valid parent.
+//!
+//! Terminal links are not arcs: each node holds one signed residual `tr` (> 0:
+//! residual from the source, < 0: residual to the sink), as BK's `tr_cap`.
+//!
+//! Reuse (Kohli & Torr, "Efficiently solving dynamic Markov random fields using
+//! graph cuts", ICCV 2005): after a solve, capacities may change; every node whose
+//! terminal residual or incident arc changed is *marked*, and the next solve
+//! repairs the trees around the marked nodes instead of growing them anew
+//! (`reuse_init`, after BK 3.04's `maxflow_reuse_trees_init`).
+
+use std::collections::VecDeque;
+use std::ops::Range;
+
+use super::capacity::Capacity;
+use crate::error::{Error, Result};
+
+/// No parent: the node is free.
+pub(crate) const NONE: u32 = u32::MAX;
+/// The parent is the terminal itself.
+pub(crate) const TERMINAL: u32 = u32::MAX - 1;
+/// The node lost its parent and waits for adoption.
+pub(crate) const ORPHAN: u32 = u32::MAX - 2;
+/// Largest usable index (arcs and nodes): the three above are reserved.
+pub(crate) const MAX_INDEX: u64 = (u32::MAX - 3) as u64;
+
+const IS_SINK: u8 = 1;
+const MARKED: u8 = 2;
+
+/// How a graph stores its arcs. Both backends keep a node's outgoing arcs
+/// contiguous, so iteration is a range.
+pub(crate) trait Topology {
+    /// The arcs leaving node `i`.
+    fn arcs(&self, i: u32) -> Range<u32>;
+    /// The node an arc points to.
+    fn head(&self, a: u32) -> u32;
+    /// The reverse arc.
+    fn sister(&self, a: u32) -> u32;
+}
+
+/// Per-node and per-arc state of the algorithm (structure of arrays).
+#[derive(Debug, Clone)]
+pub(crate) struct Core<C: Capacity> {
+    /// Signed terminal residual per node.
+    pub(crate) tr: Vec<C>,
+    /// Residual capacity per arc.
+    pub(crate) rcap: Vec<C>,
+    parent: Vec<u32>,
+    /// Active-list link: `NONE` = not queued; the last node links to itself.
+    next: Vec<u32>,
+    ts: Vec<u32>,
+    dist: Vec<u32>,
+    flags: Vec<u8>,
+    queue: [(u32, u32); 2],
+    orphans: VecDeque<u32>,
+    /// Nodes marked since the last solve.
+    marked: Vec<u32>,
+    time: u32,
+    pub(crate) flow: C::Flow,
+    pub(crate) solves: u64,
+}
+
+impl<C: Capacity> Core<C> {
+    pub(crate) fn new(nodes: usize, arcs: usize) -> Self {
+        Self {
+            tr: vec![C::ZERO; nodes],
+            rcap: vec![C::ZERO; arcs],
+            parent: vec![NONE; nodes],
+            next: vec![NONE; nodes],
+            ts: vec![0; nodes],
+            dist: vec![0; nodes],
+            flags: vec![0; nodes],
+            queue: [(NONE, NONE); 2],
+            orphans: VecDeque::new(),
+            marked: Vec::new(),
+            time: 0,
+            flow: C::ZERO_FLOW,
+            solves: 0,
+        }
+    }
+
+    pub(crate) fn nodes(&self) -> usize {
+        self.tr.len()
+    }
+
+    /// Adds a node (general graphs grow).
+    pub(crate) fn push_node(&mut self) {
+        self.tr.push(C::ZERO);
+        self.parent.push(NONE);
+        self.next.push(NONE);
+        self.ts.push(0);
+        self.dist.push(0);
+        self.flags.push(0);
+    }
+
+    /// Bytes held per node and in total by the arrays here.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        let c = std::mem::size_of::<C>();
+        self.tr.capacity() * c
+            + self.rcap.capacity() * c
+            + (self.parent.capacity()
+                + self.next.capacity()
+                + self.ts.capacity()
+                + self.dist.capacity())
+                * 4
+            + self.flags.capacity()
+            + self.orphans.capacity() * 4
+            + self.marked.capacity() * 4
+    }
+
+    #[inline]
+    fn is_sink(&self, i: u32) -> bool {
+        self.flags[i as usize] & IS_SINK != 0
+    }
+
+    #[inline]
+    fn set_sink(&mut self, i: u32, sink: bool) {
+        let f = &mut self.flags[i as usize];
+        if sink {
+            *f |= IS_SINK;
+        } else {
+            *f &= !IS_SINK;
+        }
+    }
+
+    /// Whether node `i` ended on the sink side (free nodes count as source side).
+    pub(crate) fn in_sink(&self, i: u32) -> bool {
+        self.parent[i as usize] != NONE && self.is_sink(i)
+    }
+
+    /// Marks a node for tree repair at the next solve (no-op before the first).
+    pub(crate) fn mark(&mut self, i: u32) {
+        if self.solves == 0 {
+            return;
+        }
+        let f = &mut self.flags[i as usize];
+        if *f & MARKED == 0 {
+            *f |= MARKED;
+            self.marked.push(i);
+        }
+    }
+
+    /// Adds source and sink capacity to a node's terminal links (either may be
+    /// negative when changing a solved graph), folding the common part into the
+    /// flow as BK's `add_tweights` does: a node's cut cost is
+    /// `cs [i in T] + ct [i in S]`, and `(cs, ct) = (m + max(tr, 0), m + max(-tr, 0))`
+    /// with `m = min(cs, ct)`, so `m` is a constant of every cut.
+    pub(crate) fn add_terminal(&mut self, i: u32, source: C, sink: C) -> Result<()> {
+        let overflow = || Error::Overflow {
+            what: "a terminal capacity",
+            ty: std::any::type_name::<C>(),
+        };
+        let tr = self.tr[i as usize];
+        let (cs, ct) = if tr > C::ZERO {
+            (source.checked_add(tr).ok_or_else(overflow)?, sink)
+        } else {
+            (source, sink.checked_sub(tr).ok_or_else(overflow)?)
+        };
+        let m = if cs < ct { cs } else { ct };
+        let new_tr = cs.checked_sub(ct).ok_or_else(overflow)?;
+        self.flow = C::flow_add(self.flow, m).ok_or(Error::Overflow {
+            what: "the flow",
+            ty: std::any::type_name::<C>(),
+        })?;
+        self.tr[i as usize] = new_tr;
+        self.mark(i);
+        Ok(())
+    }
+
+    /// Changes the capacities of arc `a` (from `i` to `j`) and its sister by
+    /// `d_fwd` and `d_rev`, keeping the current flow where it still fits. Where the
+    /// flow exceeds a new capacity by `d`, the residual would be `-d`: it is set to
+    /// 0 and the difference moved to the terminals, by the identity
+    /// `[i∈S][j∈T] = [i∈S] + [j∈T] - 1 + [i∈T][j∈S]` (Kohli & Torr's
+    /// reparameterisation): `-d` on i's sink link and on j's source link, `-d` on
+    /// the sister arc, and `+d` on the constant.
+    pub(crate) fn add_arc_capacity<T: Topology>(
+        &mut self,
+        topo: &T,
+        a: u32,
+        d_fwd: C,
+        d_rev: C,
+    ) -> Result<()> {
+        let overflow = || Error::Overflow {
+            what: "an edge capacity",
+            ty: std::any::type_name::<C>(),
+        };
+        let s = topo.sister(a);
+        let (i, j) = (topo.head(s), topo.head(a));
+        let mut r_a = self.rcap[a as usize]
+            .checked_add(d_fwd)
+            .ok_or_else(overflow)?;
+        let mut r_s = self.rcap[s as usize]
+            .checked_add(d_rev)
+            .ok_or_else(overflow)?;
+        // Overflow of the pair sum (the residuals of a pair always add up to it).
+        r_a.checked_add(r_s).ok_or_else(overflow)?;
+        if r_a < C::ZERO {
+            let d = r_a.neg();
+            r_s = r_s.sub(d);
+            r_a = C::ZERO;
+            self.add_terminal(i, C::ZERO, d.neg())?;
+            self.add_terminal(j, d.neg(), C::ZERO)?;
+            self.flow = C::flow_add(self.flow, d).ok_or(Error::Overflow {
+                what: "the flow",
+                ty: std::any::type_name::<C>(),
+            })?;
+        } else if r_s < C::ZERO {
+            let d = r_s.neg();
+            r_a = r_a.sub(d);
+            r_s = C::ZERO;
+            self.add_terminal(j, C::ZERO, d.neg())?;
+            self.add_terminal(i, d.neg(), C::ZERO)?;
+            self.flow = C::flow_add(self.flow, d).ok_or(Error::Overflow {
+                what: "the flow",
+                ty: std::any::type_name::<C>(),
+            })?;
+        }
+        self.rcap[a as usize] = r_a;
+        self.rcap[s as usize] = r_s;
+        self.mark(i);
+        self.mark(j);
+        Ok(())
+    }
+
+    // ----- active queue -----
+
+    #[inline]
+    fn set_active(&mut self, i: u32) {
+        if self.next[i as usize] == NONE {
+            let (first, last) = &mut self.queue[1];
+            if *last != NONE {
+                self.next[*last as usize] = i;
+            } else {
+                *first = i;
+            }
+            *last = i;
+            self.next[i as usize] = i;
+        }
+    }
+
+    fn next_active(&mut self) -> Option<u32> {
+        loop {
+            let mut i = self.queue[0].0;
+            if i == NONE {
+                self.queue[0] = self.queue[1];
+                self.queue[1] = (NONE, NONE);
+                i = self.queue[0].0;
+                if i == NONE {
+                    return None;
+                }
+            }
+            let n = self.next[i as usize];
+            if n == i {
+                self.queue[0] = (NONE, NONE);
+            } else {
+                self.queue[0].0 = n;
+            }
+            self.next[i as usize] = NONE;
+            if self.parent[i as usize] != NONE {
+                return Some(i);
+            }
+        }
+    }
+
+    fn tick(&mut self) {
+        if self.time == u32::MAX - 1 {
+            // Time stamps only say "fresh in this round"; resetting them all is safe.
+            self.ts.iter_mut().for_each(|t| *t = 0);
+            self.time = 0;
+        }
+        self.time += 1;
+    }
+
+    // ----- initialisation -----
+
+    fn fresh_init(&mut self) {
+        self.queue = [(NONE, NONE); 2];
+        self.orphans.clear();
+        self.time = 0;
+        for &i in &self.marked {
+            self.flags[i as usize] &= !MARKED;
+        }
+        self.marked.clear();
+        for i in 0..self.nodes() as u32 {
+            let iu = i as usize;
+            self.next[iu] = NONE;
+            self.ts[iu] = 0;
+            let tr = self.tr[iu];
+            if tr != C::ZERO {
+                self.set_sink(i, tr < C::ZERO);
+                self.parent[iu] = TERMINAL;
+                self.set_active(i);
+                self.dist[iu] = 1;
+            } else {
+                self.parent[iu] = NONE;
+            }
+        }
+    }
+
+    fn reuse_init<T: Topology>(&mut self, topo: &T) {
+        // Nodes already queued from the last solve stay valid; marked ones are
+        // processed here (BK 3.04 maxflow_reuse_trees_init).
+        self.orphans.clear();
+        self.tick();
+        let marked = std::mem::take(&mut self.marked);
+        for &i in &marked {
+            // Unmark as we go: a neighbour still marked is handled in its own turn.
+            self.flags[i as usize] &= !MARKED;
+            let iu = i as usize;
+            self.set_active(i);
+            let tr = self.tr[iu];
+            if tr == C::ZERO {
+                if self.parent[iu] != NONE {
+                    self.parent[iu] = ORPHAN;
+                    self.orphans.push_back(i);
+                }
+                continue;
+            }
+            let to_sink = tr < C::ZERO;
+            if self.parent[iu] == NONE || self.is_sink(i) != to_sink {
+                self.set_sink(i, to_sink);
+                for a in topo.arcs(i) {
+                    let j = topo.head(a);
+                    let ju = j as usize;
+                    if self.flags[ju] & MARKED != 0 {
+                        continue;
+                    }
+                    let pj = self.parent[ju];
+                    if pj == topo.sister(a) {
+                        self.parent[ju] = ORPHAN;
+                        self.orphans.push_back(j);
+                    }
+                    // j in the other tree with a residual towards/from i: a path may exist.
+                    let open = if to_sink {
+                        self.rcap[topo.sister(a) as usize]
+                    } else {
+                        self.rcap[a as usize]
+                    };
+                    if pj != NONE && self.is_sink(j) != to_sink && open > C::ZERO {
+                        self.set_active(j);
+                    }
+                }
+            }
+            self.parent[iu] = TERMINAL;
+            self.ts[iu] = self.time;
+            self.dist[iu] = 1;
+        }
+        self.marked = marked;
+        self.marked.clear();
+        self.adopt_all(topo);
+    }
+
+    // ----- the main loop -----
+
+    /// Runs BK to completion from the current residual graph.
+    pub(crate) fn solve<T: Topology>(&mut self, topo: &T, reuse: bool) -> Result<C::Flow> {
+        if reuse && self.solves > 0 {
+            self.reuse_init(topo);
+        } else {
+            self.fresh_init();
+        }
+        let mut current = NONE;
+        loop {
+            let mut i = current;
+            if i != NONE {
+                self.next[i as usize] = NONE;
+                if self.parent[i as usize] == NONE {
+                    i = NONE;
+                }
+            }
+            if i == NONE {
+                match self.next_active() {
+                    Some(n) => i = n,
+                    None => break,
+                }
+            }
+            let middle = self.grow(topo, i);
+            self.tick();
+            if middle != NONE {
+                // Keep i current: it may have more arcs to the other tree.
+                self.next[i as usize] = i;
+                current = i;
+                self.augment(topo, middle)?;
+                self.adopt_all(topo);
+            } else {
+                current = NONE;
+            }
+        }
+        self.solves += 1;
+        Ok(self.flow)
+    }
+
+    /// Grows the tree of `i` through its arcs; returns the arc from the source
+    /// tree to the sink tree where the trees touch, or `NONE`.
+    #[inline]
+    fn grow<T: Topology>(&mut self, topo: &T, i: u32) -> u32 {
+        let iu = i as usize;
+        let sink = self.is_sink(i);
+        let (ts_i, dist_i) = (self.ts[iu], self.dist[iu]);
+        for a in topo.arcs(i) {
+            let s = topo.sister(a);
+            // Residual in the direction of growth: out of i for S, into i for T.
+            let open = if sink {
+                self.rcap[s as usize]
+            } else {
+                self.rcap[a as usize]
+            };
+            if open <= C::ZERO {
+                continue;
+            }
+            let j = topo.head(a);
+            let ju = j as usize;
+            if self.parent[ju] == NONE {
+                self.set_sink(j, sink);
+                self.parent[ju] = s;
+                self.ts[ju] = ts_i;
+                self.dist[ju] = dist_i + 1;
+                self.set_active(j);
+            } else if self.is_sink(j) != sink {
+                return if sink { s } else { a };
+            } else if self.ts[ju] <= ts_i && self.dist[ju] > dist_i {
+                // Heuristic: a shorter path to the terminal through i.
+                self.parent[ju] = s;
+                self.ts[ju] = ts_i;
+                self.dist[ju] = dist_i + 1;
+            }
+        }
+        NONE
+    }
+
+    fn augment<T: Topology>(&mut self, topo: &T, middle: u32) -> Result<()> {
+        let mid_s = topo.sister(middle);
+        // 1. Bottleneck.
+        let mut b = self.rcap[middle as usize];
+        let mut i = topo.head(mid_s);
+        loop {
+            let a = self.parent[i as usize];
+            if a == TERMINAL {
+                break;
+            }
+            let r = self.rcap[topo.sister(a) as usize];
+            if r < b {
+                b = r;
+            }
+            i = topo.head(a);
+        }
+        if self.tr[i as usize] < b {
+            b = self.tr[i as usize];
+        }
+        let mut i = topo.head(middle);
+        loop {
+            let a = self.parent[i as usize];
+            if a == TERMINAL {
+                break;
+            }
+            let r = self.rcap[a as usize];
+            if r < b {
+                b = r;
+            }
+            i = topo.head(a);
+        }
+        let sink_res = self.tr[i as usize].neg();
+        if sink_res < b {
+            b = sink_res;
+        }
+        // 2. Augmentation. Arc pair sums were checked when set, so these cannot
+        // overflow.
+        self.rcap[mid_s as usize] = self.rcap[mid_s as usize].add(b);
+        self.rcap[middle as usize] = self.rcap[middle as usize].sub(b);
+        let mut i = topo.head(mid_s);
+        loop {
+            let a = self.parent[i as usize];
+            if a == TERMINAL {
+                break;
+            }
+            let s = topo.sister(a);
+            self.rcap[a as usize] = self.rcap[a as usize].add(b);
+            self.rcap[s as usize] = self.rcap[s as usize].sub(b);
+            if self.rcap[s as usize] <= C::ZERO {
+                self.set_orphan_front(i);
+            }
+            i = topo.head(a);
+        }
+        self.tr[i as usize] = self.tr[i as usize].sub(b);
+        if self.tr[i as usize] <= C::ZERO {
+            self.set_orphan_front(i);
+        }
+        let mut i = topo.head(middle);
+        loop {
+            let a = self.parent[i as usize];
+            if a == TERMINAL {
+                break;
+            }
+            let s = topo.sister(a);
+            self.rcap[s as usize] = self.rcap[s as usize].add(b);
+            self.rcap[a as usize] = self.rcap[a as usize].sub(b);
+            if self.rcap[a as usize] <= C::ZERO {
+                self.set_orphan_front(i);
+            }
+            i = topo.head(a);
+        }
+        self.tr[i as usize] = self.tr[i as usize].add(b);
+        if self.tr[i as usize] >= C::ZERO {
+            self.set_orphan_front(i);
+        }
+        self.flow = C::flow_add(self.flow, b).ok_or(Error::Overflow {
+            what: "the flow",
+            ty: std::any::type_name::<C>(),
+        })?;
+        Ok(())
+    }
+
+    #[inline]
+    fn set_orphan_front(&mut self, i: u32) {
+        self.parent[i as usize] = ORPHAN;
+        self.orphans.push_front(i);
+    }
+
+    #[inline]
+    fn set_orphan_rear(&mut self, i: u32) {
+        self.parent[i as usize] = ORPHAN;
+        self.orphans.push_back(i);
+    }
+
+    fn adopt_all<T: Topology>(&mut self, topo: &T) {
+        while let Some(i) = self.orphans.pop_front() {
+            self.process_orphan(topo, i);
+        }
+    }
+
+    /// Finds a new parent for orphan `i` in its own tree (the closest valid one),
+    /// or frees it and orphans its children.
+    fn process_orphan<T: Topology>(&mut self, topo: &T, i: u32) {
+        let sink = self.is_sink(i);
+        let time = self.time;
+        let mut best = NONE;
+        let mut best_d = u32::MAX;
+        for a0 in topo.arcs(i) {
+            // The residual from the candidate parent j towards i (S) or from i to j (T).
+            let open = if sink {
+                self.rcap[a0 as usize]
+            } else {
+                self.rcap[topo.sister(a0) as usize]
+            };
+            if open <= C::ZERO {
+                continue;
+            }
+            let j0 = topo.head(a0);
+            if self.is_sink(j0) != sink || self.parent[j0 as usize] == NONE {
+                continue;
+            }
+            // Walk up from j0 to a terminal or a node stamped in this round.
+            let mut j = j0;
+            let mut d = 0u32;
+            let valid = loop {
+                let ju = j as usize;
+                if self.ts[ju] == time {
+                    d = d.saturating_add(self.dist[ju]);
+                    break true;
+                }
+                let a = self.parent[ju];
+                d = d.saturating_add(1);
+                if a == TERMINAL {
+                    self.ts[ju] = time;
+                    self.dist[ju] = 1;
+                    break true;
+                }
+                if a == ORPHAN {
+                    break false;
+                }
+                j = topo.head(a);
+            };
+            if valid {
+                if d < best_d {
+                    best = a0;
+                    best_d = d;
+                }
+                // Stamp the path with its distances.
+                let mut j = j0;
+                while self.ts[j as usize] != time {
+                    self.ts[j as usize] = time;
+                    self.dist[j as usize] = d;
+                    d -= 1;
+                    j = topo.head(self.parent[j as usize]);
+                }
+            }
+        }
+        let iu = i as usize;
+        if best != NONE {
+            self.parent[iu] = best;
+            self.ts[iu] = time;
+            self.dist[iu] = best_d + 1;
+            return;
+        }
+        self.parent[iu] = NONE;
+        for a0 in topo.arcs(i) {
+            let j = topo.head(a0);
+            let ju = j as usize;
+            let pj = self.parent[ju];
+            if self.is_sink(j) != sink || pj == NONE {
+                continue;
+            }
+            let open = if sink {
+                self.rcap[a0 as usize]
+            } else {
+                self.rcap[topo.sister(a0) as usize]
+            };
+            if open > C::ZERO {
+                self.set_active(j);
+            }
+            if pj != TERMINAL && pj != ORPHAN && topo.head(pj) == i {
+                self.set_orphan_rear(j);
+            }
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! DIMACS max-flow files: reading (with line-numbered errors), writing, and
+//! turning a file into a [`Graph`] or, when it is one, a [`GridGraph`].
+//!
+//! Format: `c` comment lines; one `p max N M`; `n ID s` and `n ID t`; `M` arc
+//! lines `a U V CAP` (1-based ids, non-negative integer capacities).
+//!
+//! Semantics when building a graph: arcs `s -> v` and `v -> t` become terminal
+//! capacities (summed); `s -> t` adds a constant to the flow; arcs into `s`, out
+//! of `t` and self-loops carry no flow and are dropped; parallel arcs are summed
+//! and `u -> v` is paired with `v -> u` into one edge.
+
+use std::io::{BufRead, Write};
+
+use super::capacity::Capacity;
+use super::{Graph, GridConnectivity, GridGraph, MaxFlow, NodeId, Segment};
+use crate::error::{Error, Result};
+
+/// A parsed DIMACS max-flow problem (ids 0-based here).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// Number of nodes, terminals included.
+    pub nodes: usize,
+    /// The source.
+    pub source: usize,
+    /// The sink.
+    pub sink: usize,
+    /// Arcs `(tail, head, capacity)`.
+    pub arcs: Vec<(u32, u32, i64)>,
+}
+
+fn err(line: usize, message: impl Into<String>) -> Error {
+    Error::Dimacs {
+        line,
+        message: message.into(),
+    }
+}
+
+fn parse_id(tok: Option<&str>, line: usize, nodes: usize, what: &str) -> Result<u32> {
+    let tok = tok.ok_or_else(|| err(line, format!("missing {what}")))?;
+    let id: u64 = tok
+        .parse()
+        .map_err(|_| err(line, format!("{what} {tok:?} is not a node id")))?;
+    if id == 0 || id > nodes as u64 {
+        return Err(err(
+            line,
+            format!("{what} {id} is out of range 1..={nodes}"),
+        ));
+    }
+    Ok((id - 1) as u32)
+}
+
+/// Reads a DIMACS max-flow problem.
+///
+/// # Errors
+/// [`Error::Dimacs`] naming the line: a missing or repeated `p max` line, a
+/// malformed line, an id out of range, a negative or unparsable capacity, a
+/// missing or repeated source or sink, the source equal to the sink, or an arc
+/// count different from `M` (line 0: the whole file). I/O errors are reported as
+/// [`Error::Dimacs`] too.
+///
+/// ```
+/// use grabcut::maxflow::dimacs;
+/// let text = "c tiny\np max 3 2\nn 1 s\nn 3 t\na 1 2 5\na 2 3 4\n";
+/// let p = dimacs::read(text.as_bytes())?;
+/// assert_eq!((p.nodes, p.source, p.sink, p.arcs.len()), (3, 0, 2, 2));
+/// assert!(dimacs::read("p max 2 1\nn 1 s\nn 2 t\na 1 3 5\n".as_bytes()).is_err());
+/// # Ok::<(), grabcut::Error>(())
+/// ```
+pub fn read<R: BufRead>(mut reader: R) -> Result<Problem> {
+    let mut nodes = 0usize;
+    let mut declared_arcs = 0usize;
+    let mut have_p = false;
+    let (mut source, mut sink) = (None, None);
+    let mut arcs = Vec::new();
+    let mut buf = String::new();
+    let mut line_no = 0usize;
+    loop {
+        buf.clear();
+        let n = reader
+            .read_line(&mut buf)
+            .map_err(|e| err(line_no + 1, format!("cannot read: {e}")))?;
+        if n == 0 {
+            break;
+        }
+        line_no += 1;
+        let line = buf.trim();
+        let mut toks = line.split_ascii_whitespace();
+        let Some(kind) = toks.next() else { continue };
+        match kind {
+            "c" => continue,
+            "p" => {
+                if have_p {
+                    return Err(err(line_no, "second 'p' line"));
+                }
+                if toks.next() != Some("max") {
+                    return Err(err(line_no, "expected 'p max N M'"));
+                }
+                let n: u64 = toks
+                    .next()
+                    .and_then(|t| t.parse().ok())
+                    .ok_or_else(|| err(line_no, "expected 'p max N M': bad N"))?;
+                let m: u64 = toks
+                    .next()
+                    .and_then(|t| t.parse().ok())
+                    .ok_or_else(|| err(line_no, "expected 'p max N M': bad M"))?;
+                if n < 2 {
+                    return Err(err(
+                        line_no,
+                        format!("N = {n}: a max-flow problem needs at least 2 nodes"),
+                    ));
+                }
+                if n > u64::from(u32::MAX - 3) || m > u64::from(u32::MAX - 3) {
+                    return Err(err(
+                        line_no,
+                        format!("N = {n}, M = {m}: too large for 32-bit indices"),
+                    ));
+                }
+                nodes = n as usize;
+                declared_arcs = m as usize;
+                have_p = true;
+                arcs.reserve(declared_arcs.min(1 << 28));
+            }
+            "n" => {
+                if !have_p {
+                    return Err(err(line_no, "'n' line before the 'p' line"));
+                }
+                let id = parse_id(toks.next(), line_no, nodes, "node id")? as usize;
+                let slot = match toks.next() {
+                    Some("s") => &mut source,
+                    Some("t") => &mut sink,
+                    other => {
+                        return Err(err(
+                            line_no,
+                            format!("expected 's' or 't', found {other:?}"),
+                        ));
+                    }
+                };
+                if slot.replace(id).is_some() {
+                    return Err(err(line_no, "terminal given twice"));
+                }
+            }
+            "a" => {
+                if !have_p {
+                    return Err(err(line_no, "'a' line before the 'p' line"));
+                }
+                let u = parse_id(toks.next(), line_no, nodes, "arc tail")?;
+                let v = parse_id(toks.next(), line_no, nodes, "arc head")?;
+                let tok = toks
+                    .next()
+                    .ok_or_else(|| err(line_no, "missing capacity"))?;
+                let cap: i64 = tok
+                    .parse()
+                    .map_err(|_| err(line_no, format!("capacity {tok:?} is not an integer")))?;
+                if cap < 0 {
+                    return Err(err(line_no, format!("negative capacity {cap}")));
+                }
+                arcs.push((u, v, cap));
+            }
+            other => return Err(err(line_no, format!("unknown line type {other:?}"))),
+        }
+        if toks.next().is_some() {
+            return Err(err(line_no, "unexpected extra fields"));
+        }
+    }
+    if !have_p {
+        return Err(err(0, "no 'p max N M' line"));
+    }
+    let source = source.ok_or_else(|| err(0, "no source ('n ID s') line"))?;
+    let sink = sink.ok_or_else(|| err(0, "no sink ('n ID t') line"))?;
+    if source == sink {
+        return Err(err(
+            0,
+            format!("the source and the sink are the same node {}", source + 1),
+        ));
+    }
+    if arcs.len() != declared_arcs {
+        return Err(err(
+            0,
+            format!(
+                "'p' line declares {declared_arcs} arcs, the file has {}",
+                arcs.len()
+            ),
+        ));
+    }
+    Ok(Problem {
+        nodes,
+        source,
+        sink,
+        arcs,
+    })
+}
+
+/// Writes a problem in DIMACS form.
+///
+/// # Errors
+/// [`Error::Dimacs`] (line 0) if writing fails.
+pub fn write<W: Write>(problem: &Problem, mut w: W) -> Result<()> {
+    let io = |e: std::io::Error| err(0, format!("cannot write: {e}"));
+    writeln!(w, "p max {} {}", problem.nodes, problem.arcs.len()).map_err(io)?;
+    writeln!(w, "n {} s", problem.source + 1).map_err(io)?;
+    writeln!(w, "n {} t", problem.sink + 1).map_err(io)?;
+    for &(u, v, c) in &problem.arcs {
+        writeln!(w, "a {} {} {c}", u + 1, v + 1).map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+/// A problem turned into a solvable graph: the graph, the graph node of every
+/// non-terminal DIMACS node, and the constant flow of `s -> t` arcs.
+#[derive(Debug, Clone)]
+pub struct Built<G> {
+    /// The graph (its flow plus `constant` is the problem's max flow).
+    pub graph: G,
+    /// For DIMACS node i (0-based), its graph node; `None` for the terminals.
+    pub node_of: Vec<Option<NodeId>>,
+    /// The capacity of arcs straight from the source to the sink.
+    pub constant: i64,
+}
+
+impl<G> Built<G> {
+    /// The cut as DESIGN.md's CUT file: one ASCII `0` (source side) or `1` (sink
+    /// side) per DIMACS node, in id order, then a newline.
+    pub fn cut_bytes<C: Capacity>(&self, problem: &Problem) -> Vec<u8>
+    where
+        G: MaxFlow<C>,
+    {
+        let mut out = Vec::with_capacity(self.node_of.len() + 1);
+        for (i, n) in self.node_of.iter().enumerate() {
+            let sink_side = match n {
+                Some(n) => self.graph.segment(*n) == Some(Segment::Sink),
+                None => i == problem.sink,
+            };
+            out.push(if sink_side { b'1' } else { b'0' });
+        }
+        out.push(b'\n');
+        out
+    }
+}
+
+/// Terminal capacities, paired edges and the constant, shared by both builders.
+struct Reduced {
+    /// Non-terminal DIMACS ids in order; their position is the graph node.
+    inner: Vec<u32>,
+    node_of: Vec<Option<NodeId>>,
+    tlinks: Vec<(i64, i64)>,
+    /// Paired edges `(u, v, cap u->v, cap v->u)` on graph nodes, `u < v`.
+    edges: Vec<(u32, u32, i64, i64)>,
+    constant: i64,
+}
+
+fn reduce(p: &Problem) -> Result<Reduced> {
+    let overflow = || Error::Overflow {
+        what: "the sum of parallel capacities",
+        ty: "i64",
+    };
+    let mut node_of = vec![None; p.nodes];
+    let mut inner = Vec::with_capacity(p.nodes.saturating_sub(2));
+    for i in 0..p.nodes {
+        if i != p.source && i != p.sink {
+            node_of[i] = Some(NodeId(inner.len() as u32));
+            inner.push(i as u32);
+        }
+    }
+    let mut tlinks = vec![(0i64, 0i64); inner.len()];
+    let mut constant = 0i64;
+    let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(p.arcs.len());
+    let (s, t) = (p.source as u32, p.sink as u32);
+    for (k, &(u, v, c)) in p.arcs.iter().enumerate() {
+        if u == v || v == s || u == t {
+            continue;
+        }
+        if u == s && v == t {
+            constant = constant.checked_add(c).ok_or_else(overflow)?;
+        } else if u == s {
+            let n = node_of[v as usize].expect("non-terminal").0 as usize;
+            tlinks[n].0 = tlinks[n].0.checked_add(c).ok_or_else(overflow)?;
+        } else if v == t {
+            let n = node_of[u as usize].expect("non-terminal").0 as usize;
+            tlinks[n].1 = tlinks[n].1.checked_add(c).ok_or_else(overflow)?;
+        } else {
+            let (a, b) = (
+                node_of[u as usize].expect("inner").0,
+                node_of[v as usize].expect("inner").0,
+            );
+            let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+            keyed.push((key, k as u32));
+        }
+    }
+    keyed.sort_unstable();
+    let mut edges: Vec<(u32, u32, i64, i64)> = Vec::new();
+    for &(key, k) in &keyed {
+        let (lo, hi) = ((key >> 32) as u32, key as u32);
+        let (u, _, c) = p.arcs[k as usize];
+        let forward = node_of[u as usize].expect("inner").0 == lo;
+        match edges.last_mut() {
+            Some(e) if e.0 == lo && e.1 == hi => {
+                if forward {
+                    e.2 = e.2.checked_add(c).ok_or_else(overflow)?;
+                } else {
+                    e.3 = e.3.checked_add(c).ok_or_else(overflow)?;
+                }
+            }
+            _ => edges.push(if forward {
+                (lo, hi, c, 0)
+            } else {
+                (lo, hi, 0, c)
+            }),
+        }
+    }
+    Ok(Reduced {
+        inner,
+        node_of,
+        tlinks,
+        edges,
+        constant,
+    })
+}
+
+/// Converts a file capacity to `C`, or an overflow error.
+fn to_cap<C: Capacity + TryFromI64>(c: i64) -> Result<C> {
+    C::try_from_i64(c).ok_or(Error::Overflow {
+        what: "a capacity of the file",
+        ty: std::any::type_name::<C>(),
+    })
+}
+
+/// Capacity types a DIMACS integer converts to.
+pub trait TryFromI64: Sized {
+    /// The value, or `None` if it does not fit.
+    fn try_from_i64(v: i64) -> Option<Self>;
+}
+impl TryFromI64 for i32 {
+    fn try_from_i64(v: i64) -> Option<Self> {
+        i32::try_from(v).ok()
+    }
+}
+impl TryFromI64 for i64 {
+    fn try_from_i64(v: i64) -> Option<Self> {
+        Some(v)
+    }
+}
+impl TryFromI64 for f32 {
+    fn try_from_i64(v: i64) -> Option<Self> {
+        Some(v as f32)
+    }
+}
+impl TryFromI64 for f64 {
+    fn try_from_i64(v: i64) -> Option<Self> {
+        Some(v as f64)
+    }
+}
+
+/// Builds a general [`Graph`] from a problem.
+///
+/// # Errors
+/// [`Error::Overflow`] if a capacity, or the sum of an edge's two capacities,
+/// does not fit `C`.
+pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>> {
+    let r = reduce(p)?;
+    let mut g = Graph::with_capacity(r.inner.len(), r.edges.len());
+    g.try_add_nodes(r.inner.len())?;
+    for (i, &(cs, ct)) in r.tlinks.iter().enumerate() {
+        if cs != 0 || ct != 0 {
+            g.set_terminal_capacities(NodeId(i as u32), to_cap(cs)?, to_cap(ct)?)?;
+        }
+    }
+    for &(u, v, c, rc) in &r.edges {
+        g.add_edge(NodeId(u), NodeId(v), to_cap(c)?, to_cap(rc)?)?;
+    }
+    g.prepare();
+    Ok(Built {
+        graph: g,
+        node_of: r.node_of,
+        constant: r.constant,
+    })
+}
+
+/// Builds a [`GridGraph`] from a problem whose non-terminal nodes, in id order,
+/// form a row-major 2-D grid (4- or 8-connected) or 3-D grid (6-connected): the
+/// extents are found from the arcs' index offsets (1 and W; 1, W-1, W, W+1; or 1,
+/// W, W*H) and every arc is checked to join grid neighbours.
+///
+/// # Errors
+/// [`Error::NotAGrid`] if the arcs do not form such a grid; [`Error::Overflow`]
+/// as [`to_graph`].
+pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<C>>> {
+    let r = reduce(p)?;
+    let n = r.inner.len() as u64;
+    let not_grid = |reason: String| Error::NotAGrid { reason };
+    let mut offsets: Vec<u64> = Vec::new();
+    for &(u, v, _, _) in &r.edges {
+        let o = u64::from(v - u);
+        if !offsets.contains(&o) {
+            offsets.push(o);
+            if offsets.len() > 4 {
+                return Err(not_grid(format!(
+                    "more than 4 distinct index offsets ({offsets:?})"
+                )));
+            }
+        }
+    }
+    offsets.sort_unstable();
+    let (conn, w, h, d) = match offsets.as_slice() {
+        [] => (GridConnectivity::Four, n.max(1), 1, 1),
+        [1] => (GridConnectivity::Four, n, 1, 1),
+        [1, w] => (GridConnectivity::Four, *w, n / w, 1),
+        [1, a, b, c] if *b == a + 1 && *c == b + 1 => (GridConnectivity::Eight, *b, n / b, 1),
+        [1, w, wh] if wh % w == 0 => (GridConnectivity::Six, *w, wh / w, n / wh),
+        other => {
+            return Err(not_grid(format!(
+                "index offsets {other:?} fit no 4-, 8- or 6-connected grid"
+            )));
+        }
+    };
+    if w * h * d != n || n == 0 {
+        return Err(not_grid(format!(
+            "{n} nodes do not fill a {w}x{h}x{d} grid"
+        )));
+    }
+    let too_big = |_| not_grid(format!("grid {w}x{h}x{d} too large"));
+    let (w32, h32, d32) = (
+        u32::try_from(w).map_err(too_big)?,
+        u32::try_from(h).map_err(too_big)?,
+        u32::try_from(d).map_err(too_big)?,
+    );
+    let mut g = if conn == GridConnectivity::Six {
+        GridGraph::new_3d(w32, h32, d32)?
+    } else {
+        GridGraph::new_2d(w32, h32, conn)?
+    };
+    for (i, &(cs, ct)) in r.tlinks.iter().enumerate() {
+        if cs != 0 || ct != 0 {
+            g.set_terminal_capacities(NodeId(i as u32), to_cap(cs)?, to_cap(ct)?)?;
+        }
+    }
+    let dirs = conn.directions();
+    for &(u, v, c, rc) in &r.edges {
+        let (ux, uy, uz) = (
+            u64::from(u) % w,
+            (u64::from(u) / w) % h,
+            u64::from(u) / (w * h),
+        );
+        let (vx, vy, vz) = (
+            u64::from(v) % w,
+            (u64::from(v) / w) % h,
+            u64::from(v) / (w * h),
+        );
+        let step = (
+            vx as i64 - ux as i64,
+            vy as i64 - uy as i64,
+            vz as i64 - uz as i64,
+        );
+        let dir = dirs.iter().position(|&s| s == step).ok_or_else(|| {
+            not_grid(format!(
+                "arc between nodes {} and {} joins no grid neighbours",
+                r.inner[u as usize] + 1,
+                r.inner[v as usize] + 1
+            ))
+        })?;
+        g.set_neighbor_capacities(NodeId(u), dir, to_cap(c)?, to_cap(rc)?)?;
+    }
+    Ok(Built {
+        graph: g,
+        node_of: r.node_of,
+        constant: r.constant,
+    })
+}

@@ -1,0 +1,384 @@
+//! The general-graph solver: any nodes, any edges.
+//!
+//! Layout (after Jensen et al.'s MBK-R): 32-bit indices; arcs stored per tail node
+//! contiguously (CSR), built on the first solve; each arc holds its head, its
+//! sister and its residual. With i32 capacities that is 12 bytes an arc, plus 2 for
+//! the edge-to-arc map and 4 for the edge's original capacities (so an edge can
+//! later be set to new absolute capacities), against BK 3.04's 32.
+
+use super::capacity::Capacity;
+use super::core::{Core, MAX_INDEX, Topology};
+use super::{EdgeId, MaxFlow, NodeId, Segment, check_capacity};
+use crate::error::{Error, Result};
+
+#[derive(Debug, Clone, Default)]
+struct Csr {
+    /// Arcs of node i: `first[i]..first[i + 1]`.
+    first: Vec<u32>,
+    head: Vec<u32>,
+    sister: Vec<u32>,
+}
+
+impl Topology for Csr {
+    #[inline]
+    fn arcs(&self, i: u32) -> std::ops::Range<u32> {
+        self.first[i as usize]..self.first[i as usize + 1]
+    }
+    #[inline]
+    fn head(&self, a: u32) -> u32 {
+        self.head[a as usize]
+    }
+    #[inline]
+    fn sister(&self, a: u32) -> u32 {
+        self.sister[a as usize]
+    }
+}
+
+/// A max-flow graph with explicit edges, solved by Boykov-Kolmogorov.
+///
+/// ```
+/// use grabcut::maxflow::{Graph, MaxFlow, Segment};
+/// let mut g = Graph::<i32>::new();
+/// let a = g.add_node();
+/// let b = g.add_node();
+/// g.set_terminal_capacities(a, 5, 0)?; // source -> a: 5
+/// g.set_terminal_capacities(b, 0, 4)?; // b -> sink: 4
+/// g.add_edge(a, b, 3, 0)?;             // a -> b: 3
+/// assert_eq!(g.maxflow()?, 3);
+/// assert_eq!(g.segment(a), Some(Segment::Source));
+/// assert_eq!(g.segment(b), Some(Segment::Sink));
+/// // Change a capacity and solve again from the previous flow and trees.
+/// g.set_terminal_capacities(a, 1, 0)?;
+/// assert_eq!(g.maxflow()?, 1);
+/// # Ok::<(), grabcut::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Graph<C: Capacity> {
+    core: Core<C>,
+    csr: Csr,
+    /// Original terminal capacities (source, sink) of each node.
+    terminals: Vec<(C, C)>,
+    /// Endpoints and original capacities of each edge.
+    edges: Vec<EdgeRecord<C>>,
+    /// Arc of each edge's u -> v direction, once built.
+    edge_arc: Vec<u32>,
+    /// Edges `edge_arc.len()..` are not in the CSR yet.
+    built_edges: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct EdgeRecord<C> {
+    u: u32,
+    v: u32,
+    cap: C,
+    rev: C,
+}
+
+impl<C: Capacity> Default for Graph<C> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<C: Capacity> Graph<C> {
+    /// An empty graph.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::with_capacity(0, 0)
+    }
+
+    /// An empty graph with room for `nodes` nodes and `edges` edges.
+    #[must_use]
+    pub fn with_capacity(nodes: usize, edges: usize) -> Self {
+        let mut core = Core::new(0, 0);
+        core.tr.reserve(nodes);
+        Self {
+            core,
+            csr: Csr::default(),
+            terminals: Vec::with_capacity(nodes),
+            edges: Vec::with_capacity(edges),
+            edge_arc: Vec::new(),
+            built_edges: 0,
+        }
+    }
+
+    /// Adds one node, with no terminal capacity.
+    ///
+    /// # Panics
+    /// If the graph already has `u32::MAX - 3` nodes (see [`Graph::try_add_nodes`]).
+    pub fn add_node(&mut self) -> NodeId {
+        self.try_add_nodes(1)
+            .expect("node count exceeds 32-bit indices")
+    }
+
+    /// Adds `n` nodes; returns the first one's id (they are consecutive).
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] if the total would exceed 32-bit indices.
+    pub fn try_add_nodes(&mut self, n: usize) -> Result<NodeId> {
+        let first = self.core.nodes();
+        let total = first as u64 + n as u64;
+        if total > MAX_INDEX {
+            return Err(Error::TooLarge {
+                what: "nodes",
+                count: total,
+                limit: MAX_INDEX,
+            });
+        }
+        for _ in 0..n {
+            self.core.push_node();
+            self.terminals.push((C::ZERO, C::ZERO));
+        }
+        Ok(NodeId(first as u32))
+    }
+
+    /// The number of edges.
+    #[must_use]
+    pub fn edge_count(&self) -> usize {
+        self.edges.len()
+    }
+
+    fn check_node(&self, node: NodeId) -> Result<u32> {
+        if (node.0 as usize) < self.core.nodes() {
+            Ok(node.0)
+        } else {
+            Err(Error::NodeOutOfRange {
+                node: u64::from(node.0),
+                nodes: self.core.nodes() as u64,
+            })
+        }
+    }
+
+    /// Adds an edge with capacity `cap` from `u` to `v` and `rev_cap` from `v` to `u`.
+    ///
+    /// Edges may be added after a solve; the next solve then starts its trees
+    /// afresh (the flow found so far is kept).
+    ///
+    /// # Errors
+    /// [`Error::NodeOutOfRange`], [`Error::SelfLoop`], [`Error::InvalidCapacity`]
+    /// for a negative or non-finite capacity, [`Error::Overflow`] if
+    /// `cap + rev_cap` does not fit `C` (the residuals of an edge always add up to
+    /// it), [`Error::TooLarge`] past 32-bit arc indices.
+    pub fn add_edge(&mut self, u: NodeId, v: NodeId, cap: C, rev_cap: C) -> Result<EdgeId> {
+        let (u, v) = (self.check_node(u)?, self.check_node(v)?);
+        if u == v {
+            return Err(Error::SelfLoop { node: u64::from(u) });
+        }
+        check_capacity(cap, "an edge")?;
+        check_capacity(rev_cap, "an edge")?;
+        cap.checked_add(rev_cap).ok_or(Error::Overflow {
+            what: "an edge's two capacities",
+            ty: std::any::type_name::<C>(),
+        })?;
+        let arcs = 2 * (self.edges.len() as u64 + 1);
+        if arcs > MAX_INDEX {
+            return Err(Error::TooLarge {
+                what: "arcs",
+                count: arcs,
+                limit: MAX_INDEX,
+            });
+        }
+        self.edges.push(EdgeRecord {
+            u,
+            v,
+            cap,
+            rev: rev_cap,
+        });
+        Ok(EdgeId(self.edges.len() as u32 - 1))
+    }
+
+    /// Lays the arcs out for solving (per-node contiguous arrays). The first solve
+    /// does this itself; call it beforehand to keep the layout work out of a timed
+    /// solve. Edges added later are merged in by the next solve.
+    pub fn prepare(&mut self) {
+        self.build();
+    }
+
+    /// Builds (or rebuilds) the CSR arrays from the edges, keeping the residuals of
+    /// edges already built.
+    fn build(&mut self) {
+        if self.built_edges == self.edges.len() && !self.csr.first.is_empty() {
+            return;
+        }
+        let n = self.core.nodes();
+        let m = self.edges.len();
+        // Residuals of every edge in edge order: built ones from the old arrays,
+        // new ones from their capacities.
+        let mut res: Vec<(C, C)> = Vec::with_capacity(m);
+        for (e, &a) in self.edge_arc.iter().enumerate().take(self.built_edges) {
+            let _ = e;
+            let s = self.csr.sister[a as usize];
+            res.push((self.core.rcap[a as usize], self.core.rcap[s as usize]));
+        }
+        for rec in &self.edges[self.built_edges..] {
+            res.push((rec.cap, rec.rev));
+        }
+        let mut first = vec![0u32; n + 1];
+        for rec in &self.edges {
+            first[rec.u as usize + 1] += 1;
+            first[rec.v as usize + 1] += 1;
+        }
+        for i in 0..n {
+            first[i + 1] += first[i];
+        }
+        let mut fill = first.clone();
+        let mut head = vec![0u32; 2 * m];
+        let mut sister = vec![0u32; 2 * m];
+        let mut rcap = vec![C::ZERO; 2 * m];
+        let mut edge_arc = vec![0u32; m];
+        for (e, rec) in self.edges.iter().enumerate() {
+            let a = fill[rec.u as usize];
+            fill[rec.u as usize] += 1;
+            let b = fill[rec.v as usize];
+            fill[rec.v as usize] += 1;
+            head[a as usize] = rec.v;
+            head[b as usize] = rec.u;
+            sister[a as usize] = b;
+            sister[b as usize] = a;
+            rcap[a as usize] = res[e].0;
+            rcap[b as usize] = res[e].1;
+            edge_arc[e] = a;
+        }
+        self.csr = Csr {
+            first,
+            head,
+            sister,
+        };
+        self.core.rcap = rcap;
+        self.edge_arc = edge_arc;
+        self.built_edges = m;
+        // Arc indices changed: the next solve must grow its trees anew.
+        self.core.solves = 0;
+    }
+
+    /// Sets an edge's capacities anew (both directions). Before a solve this just
+    /// replaces them; after one, the flow is kept where it still fits and the
+    /// difference moved to the terminals (Kohli & Torr), so the next solve
+    /// continues from it.
+    ///
+    /// # Errors
+    /// [`Error::EdgeOutOfRange`], [`Error::InvalidCapacity`], [`Error::Overflow`].
+    pub fn set_edge_capacities(&mut self, edge: EdgeId, cap: C, rev_cap: C) -> Result<()> {
+        let e = edge.0 as usize;
+        if e >= self.edges.len() {
+            return Err(Error::EdgeOutOfRange {
+                edge: u64::from(edge.0),
+                edges: self.edges.len() as u64,
+            });
+        }
+        check_capacity(cap, "an edge")?;
+        check_capacity(rev_cap, "an edge")?;
+        cap.checked_add(rev_cap).ok_or(Error::Overflow {
+            what: "an edge's two capacities",
+            ty: std::any::type_name::<C>(),
+        })?;
+        let old = self.edges[e];
+        if e < self.built_edges {
+            let a = self.edge_arc[e];
+            self.core
+                .add_arc_capacity(&self.csr, a, cap.sub(old.cap), rev_cap.sub(old.rev))?;
+        }
+        self.edges[e].cap = cap;
+        self.edges[e].rev = rev_cap;
+        Ok(())
+    }
+
+    /// An edge's residual capacities `(u -> v, v -> u)` after the last solve (its
+    /// capacities before any).
+    ///
+    /// # Errors
+    /// [`Error::EdgeOutOfRange`].
+    pub fn edge_residuals(&self, edge: EdgeId) -> Result<(C, C)> {
+        let e = edge.0 as usize;
+        if e >= self.edges.len() {
+            return Err(Error::EdgeOutOfRange {
+                edge: u64::from(edge.0),
+                edges: self.edges.len() as u64,
+            });
+        }
+        if e < self.built_edges {
+            let a = self.edge_arc[e] as usize;
+            Ok((
+                self.core.rcap[a],
+                self.core.rcap[self.csr.sister[a] as usize],
+            ))
+        } else {
+            Ok((self.edges[e].cap, self.edges[e].rev))
+        }
+    }
+
+    /// An edge's endpoints `(u, v)`.
+    ///
+    /// # Errors
+    /// [`Error::EdgeOutOfRange`].
+    pub fn edge_endpoints(&self, edge: EdgeId) -> Result<(NodeId, NodeId)> {
+        let rec = self
+            .edges
+            .get(edge.0 as usize)
+            .ok_or(Error::EdgeOutOfRange {
+                edge: u64::from(edge.0),
+                edges: self.edges.len() as u64,
+            })?;
+        Ok((NodeId(rec.u), NodeId(rec.v)))
+    }
+
+    /// Bytes of heap memory the graph holds now.
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        self.core.heap_bytes()
+            + (self.csr.first.capacity() + self.csr.head.capacity() + self.csr.sister.capacity())
+                * 4
+            + self.terminals.capacity() * 2 * std::mem::size_of::<C>()
+            + self.edges.capacity() * std::mem::size_of::<EdgeRecord<C>>()
+            + self.edge_arc.capacity() * 4
+    }
+}
+
+impl<C: Capacity> MaxFlow<C> for Graph<C> {
+    fn node_count(&self) -> usize {
+        self.core.nodes()
+    }
+
+    fn set_terminal_capacities(&mut self, node: NodeId, source: C, sink: C) -> Result<()> {
+        let i = self.check_node(node)?;
+        check_capacity(source, "a source link")?;
+        check_capacity(sink, "a sink link")?;
+        let (s0, t0) = self.terminals[i as usize];
+        self.core.add_terminal(i, source.sub(s0), sink.sub(t0))?;
+        self.terminals[i as usize] = (source, sink);
+        Ok(())
+    }
+
+    fn terminal_capacities(&self, node: NodeId) -> Result<(C, C)> {
+        let i = self.check_node(node)?;
+        Ok(self.terminals[i as usize])
+    }
+
+    fn terminal_residuals(&self, node: NodeId) -> Result<(C, C)> {
+        let i = self.check_node(node)?;
+        Ok(super::split_residual(self.core.tr[i as usize]))
+    }
+
+    fn maxflow(&mut self) -> Result<C::Flow> {
+        self.build();
+        self.core.solve(&self.csr, true)
+    }
+
+    fn maxflow_fresh(&mut self) -> Result<C::Flow> {
+        self.build();
+        self.core.solve(&self.csr, false)
+    }
+
+    fn flow(&self) -> C::Flow {
+        self.core.flow
+    }
+
+    fn segment(&self, node: NodeId) -> Option<Segment> {
+        let i = self.check_node(node).ok()?;
+        Some(if self.core.in_sink(i) {
+            Segment::Sink
+        } else {
+            Segment::Source
+        })
+    }
+}

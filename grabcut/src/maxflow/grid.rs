@@ -1,0 +1,401 @@
+//! The grid solver: 2-D 4- or 8-connected and 3-D 6-connected grids with
+//! implicit neighbours.
+//!
+//! Nothing about the topology is stored: node `p` (in a grid padded by one node on
+//! every side, so no neighbour index ever leaves the arrays) has its arcs at
+//! `p * K .. p * K + K`; arc `p * K + k` points to `p + offset[k]`, and directions
+//! come in opposite pairs `(k, k ^ 1)`, so the reverse arc is
+//! `(p + offset[k]) * K + (k ^ 1)`. An arc costs its residual alone (4 bytes with
+//! i32) plus its original capacity (4 more, so capacities can be set anew after a
+//! solve), against BK 3.04's 32; the idea is that of Jamriška, Sýkora & Hornung,
+//! "Cache-efficient graph cuts on structured grids" (CVPR 2012), without their
+//! blocked tiling.
+
+use std::ops::Range;
+
+use super::capacity::Capacity;
+use super::core::{Core, MAX_INDEX, Topology};
+use super::{MaxFlow, NodeId, Segment, check_capacity, split_residual};
+use crate::error::{Error, Result};
+
+/// The neighbourhood of a [`GridGraph`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GridConnectivity {
+    /// 2-D: directions 0..4 are +x, -x, +y, -y.
+    Four,
+    /// 2-D: directions 0..8 are +x, -x, +y, -y, (+x,+y), (-x,-y), (+x,-y), (-x,+y).
+    Eight,
+    /// 3-D: directions 0..6 are +x, -x, +y, -y, +z, -z.
+    Six,
+}
+
+const DIRS_4: [(i64, i64, i64); 4] = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0)];
+const DIRS_8: [(i64, i64, i64); 8] = [
+    (1, 0, 0),
+    (-1, 0, 0),
+    (0, 1, 0),
+    (0, -1, 0),
+    (1, 1, 0),
+    (-1, -1, 0),
+    (1, -1, 0),
+    (-1, 1, 0),
+];
+const DIRS_6: [(i64, i64, i64); 6] = [
+    (1, 0, 0),
+    (-1, 0, 0),
+    (0, 1, 0),
+    (0, -1, 0),
+    (0, 0, 1),
+    (0, 0, -1),
+];
+
+impl GridConnectivity {
+    /// The unit steps `(dx, dy, dz)` of each direction, in direction order.
+    #[must_use]
+    pub fn directions(self) -> &'static [(i64, i64, i64)] {
+        match self {
+            Self::Four => &DIRS_4,
+            Self::Eight => &DIRS_8,
+            Self::Six => &DIRS_6,
+        }
+    }
+
+    /// The direction opposite to `dir` (`dir ^ 1`).
+    #[must_use]
+    pub fn opposite(dir: usize) -> usize {
+        dir ^ 1
+    }
+}
+
+#[derive(Debug, Clone)]
+struct GridTopology<const K: usize> {
+    offset: [i64; K],
+}
+
+impl<const K: usize> Topology for GridTopology<K> {
+    #[inline]
+    fn arcs(&self, i: u32) -> Range<u32> {
+        let k = K as u32;
+        i * k..i * k + k
+    }
+    #[inline]
+    fn head(&self, a: u32) -> u32 {
+        let k = K as u32;
+        ((a / k) as i64 + self.offset[(a % k) as usize]) as u32
+    }
+    #[inline]
+    fn sister(&self, a: u32) -> u32 {
+        let k = K as u32;
+        self.head(a) * k + ((a % k) ^ 1)
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Topo {
+    Four(GridTopology<4>),
+    Eight(GridTopology<8>),
+    Six(GridTopology<6>),
+}
+
+/// Runs `$body` with `$t` bound to the concrete topology.
+macro_rules! with_topo {
+    ($self:expr, $t:ident => $body:expr) => {
+        match &$self.topo {
+            Topo::Four($t) => $body,
+            Topo::Eight($t) => $body,
+            Topo::Six($t) => $body,
+        }
+    };
+}
+
+/// A max-flow graph on a regular grid, solved by Boykov-Kolmogorov with implicit
+/// neighbour indexing. Node `(x, y, z)` has id `x + width * (y + height * z)`.
+///
+/// ```
+/// use grabcut::maxflow::{GridConnectivity, GridGraph, MaxFlow, Segment};
+/// let mut g = GridGraph::<f64>::new_2d(4, 4, GridConnectivity::Eight)?;
+/// let corner = g.node(0, 0).unwrap();
+/// g.set_terminal_capacities(corner, 1.0, 0.0)?;
+/// g.set_terminal_capacities(g.node(3, 3).unwrap(), 0.0, 1.0)?;
+/// assert_eq!(g.maxflow()?, 0.0); // no n-links: nothing connects them
+/// assert_eq!(g.segment(corner), Some(Segment::Source));
+/// # Ok::<(), grabcut::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct GridGraph<C: Capacity> {
+    core: Core<C>,
+    topo: Topo,
+    connectivity: GridConnectivity,
+    dims: [u32; 3],
+    /// Padded extents.
+    padded: [u32; 3],
+    /// Original capacity of every arc (padded layout).
+    original: Vec<C>,
+    /// Original terminal capacities of every node (padded layout).
+    terminals: Vec<(C, C)>,
+}
+
+impl<C: Capacity> GridGraph<C> {
+    /// A `width` x `height` 2-D grid, 4- or 8-connected, with no capacity yet.
+    ///
+    /// # Errors
+    /// [`Error::GridSize`] for a zero dimension or [`GridConnectivity::Six`];
+    /// [`Error::TooLarge`] past 32-bit arc indices.
+    pub fn new_2d(width: u32, height: u32, connectivity: GridConnectivity) -> Result<Self> {
+        if connectivity == GridConnectivity::Six {
+            return Err(Error::GridSize {
+                width: width.into(),
+                height: height.into(),
+                depth: 0,
+            });
+        }
+        Self::build(width, height, 1, connectivity)
+    }
+
+    /// A `width` x `height` x `depth` 6-connected 3-D grid.
+    ///
+    /// # Errors
+    /// [`Error::GridSize`] for a zero dimension; [`Error::TooLarge`] past 32-bit
+    /// arc indices.
+    pub fn new_3d(width: u32, height: u32, depth: u32) -> Result<Self> {
+        Self::build(width, height, depth, GridConnectivity::Six)
+    }
+
+    fn build(width: u32, height: u32, depth: u32, connectivity: GridConnectivity) -> Result<Self> {
+        if width == 0 || height == 0 || depth == 0 {
+            return Err(Error::GridSize {
+                width: width.into(),
+                height: height.into(),
+                depth: depth.into(),
+            });
+        }
+        let three_d = connectivity == GridConnectivity::Six;
+        let pw = u64::from(width) + 2;
+        let ph = u64::from(height) + 2;
+        let pd = if three_d { u64::from(depth) + 2 } else { 1 };
+        let k = connectivity.directions().len() as u64;
+        let nodes = pw * ph * pd;
+        if nodes * k > MAX_INDEX {
+            return Err(Error::TooLarge {
+                what: "grid arcs",
+                count: nodes * k,
+                limit: MAX_INDEX,
+            });
+        }
+        let offset = |d: &(i64, i64, i64)| d.0 + d.1 * pw as i64 + d.2 * (pw * ph) as i64;
+        let topo = match connectivity {
+            GridConnectivity::Four => Topo::Four(GridTopology {
+                offset: DIRS_4.map(|d| offset(&d)),
+            }),
+            GridConnectivity::Eight => Topo::Eight(GridTopology {
+                offset: DIRS_8.map(|d| offset(&d)),
+            }),
+            GridConnectivity::Six => Topo::Six(GridTopology {
+                offset: DIRS_6.map(|d| offset(&d)),
+            }),
+        };
+        let (n, arcs) = (nodes as usize, (nodes * k) as usize);
+        Ok(Self {
+            core: Core::new(n, arcs),
+            topo,
+            connectivity,
+            dims: [width, height, depth],
+            padded: [pw as u32, ph as u32, pd as u32],
+            original: vec![C::ZERO; arcs],
+            terminals: vec![(C::ZERO, C::ZERO); n],
+        })
+    }
+
+    /// The grid's extents `(width, height, depth)` (depth 1 in 2-D).
+    #[must_use]
+    pub fn dimensions(&self) -> (u32, u32, u32) {
+        (self.dims[0], self.dims[1], self.dims[2])
+    }
+
+    /// The grid's connectivity.
+    #[must_use]
+    pub fn connectivity(&self) -> GridConnectivity {
+        self.connectivity
+    }
+
+    /// The node at `(x, y)` of a 2-D grid (or slice 0 of a 3-D one); `None` outside.
+    #[must_use]
+    pub fn node(&self, x: u32, y: u32) -> Option<NodeId> {
+        self.node_3d(x, y, 0)
+    }
+
+    /// The node at `(x, y, z)`; `None` outside the grid.
+    #[must_use]
+    pub fn node_3d(&self, x: u32, y: u32, z: u32) -> Option<NodeId> {
+        let [w, h, d] = self.dims;
+        (x < w && y < h && z < d).then(|| NodeId(x + w * (y + h * z)))
+    }
+
+    fn coords(&self, node: NodeId) -> Result<(u32, u32, u32)> {
+        let [w, h, d] = self.dims;
+        let n = u64::from(w) * u64::from(h) * u64::from(d);
+        if u64::from(node.0) >= n {
+            return Err(Error::NodeOutOfRange {
+                node: node.0.into(),
+                nodes: n,
+            });
+        }
+        let i = node.0;
+        Ok((i % w, (i / w) % h, i / (w * h)))
+    }
+
+    /// The padded index of an interior node.
+    #[inline]
+    fn padded_index(&self, x: u32, y: u32, z: u32) -> u32 {
+        let [pw, ph, _] = self.padded;
+        let pz = if self.connectivity == GridConnectivity::Six {
+            z + 1
+        } else {
+            z
+        };
+        (x + 1) + pw * ((y + 1) + ph * pz)
+    }
+
+    fn padded_of(&self, node: NodeId) -> Result<u32> {
+        let (x, y, z) = self.coords(node)?;
+        Ok(self.padded_index(x, y, z))
+    }
+
+    /// Sets the capacities of the edge from `node` to its neighbour in direction
+    /// `dir` (see [`GridConnectivity`]): `cap` towards the neighbour, `rev_cap`
+    /// back. After a solve the flow is kept where it fits (Kohli & Torr).
+    ///
+    /// # Errors
+    /// [`Error::NodeOutOfRange`], [`Error::NoSuchDirection`],
+    /// [`Error::OutsideGrid`] on the border, [`Error::InvalidCapacity`],
+    /// [`Error::Overflow`] if `cap + rev_cap` does not fit `C`.
+    pub fn set_neighbor_capacities(
+        &mut self,
+        node: NodeId,
+        dir: usize,
+        cap: C,
+        rev_cap: C,
+    ) -> Result<()> {
+        let dirs = self.connectivity.directions();
+        let (x, y, z) = self.coords(node)?;
+        let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
+            direction: dir,
+            neighbours: dirs.len(),
+        })?;
+        let [w, h, d] = self.dims;
+        let (nx, ny, nz) = (i64::from(x) + dx, i64::from(y) + dy, i64::from(z) + dz);
+        if nx < 0 || ny < 0 || nz < 0 || nx >= w.into() || ny >= h.into() || nz >= d.into() {
+            return Err(Error::OutsideGrid {
+                node: node.0.into(),
+                direction: dir,
+            });
+        }
+        check_capacity(cap, "a grid edge")?;
+        check_capacity(rev_cap, "a grid edge")?;
+        cap.checked_add(rev_cap).ok_or(Error::Overflow {
+            what: "an edge's two capacities",
+            ty: std::any::type_name::<C>(),
+        })?;
+        let p = self.padded_index(x, y, z);
+        let k = dirs.len() as u32;
+        let a = p * k + dir as u32;
+        let s = with_topo!(self, t => t.sister(a));
+        if self.core.solves == 0 {
+            self.core.rcap[a as usize] = cap;
+            self.core.rcap[s as usize] = rev_cap;
+        } else {
+            let (da, ds) = (
+                cap.sub(self.original[a as usize]),
+                rev_cap.sub(self.original[s as usize]),
+            );
+            let core = &mut self.core;
+            with_topo!(self, t => core.add_arc_capacity(t, a, da, ds))?;
+        }
+        self.original[a as usize] = cap;
+        self.original[s as usize] = rev_cap;
+        Ok(())
+    }
+
+    /// The residual capacities `(towards, back)` of the edge from `node` in
+    /// direction `dir`.
+    ///
+    /// # Errors
+    /// As [`GridGraph::set_neighbor_capacities`].
+    pub fn neighbor_residuals(&self, node: NodeId, dir: usize) -> Result<(C, C)> {
+        let dirs = self.connectivity.directions();
+        if dir >= dirs.len() {
+            return Err(Error::NoSuchDirection {
+                direction: dir,
+                neighbours: dirs.len(),
+            });
+        }
+        let (x, y, z) = self.coords(node)?;
+        let (dx, dy, dz) = dirs[dir];
+        let [w, h, d] = self.dims;
+        let (nx, ny, nz) = (i64::from(x) + dx, i64::from(y) + dy, i64::from(z) + dz);
+        if nx < 0 || ny < 0 || nz < 0 || nx >= w.into() || ny >= h.into() || nz >= d.into() {
+            return Err(Error::OutsideGrid {
+                node: node.0.into(),
+                direction: dir,
+            });
+        }
+        let a = self.padded_index(x, y, z) * dirs.len() as u32 + dir as u32;
+        let s = with_topo!(self, t => t.sister(a));
+        Ok((self.core.rcap[a as usize], self.core.rcap[s as usize]))
+    }
+
+    /// Bytes of heap memory the graph holds.
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        self.core.heap_bytes()
+            + self.original.capacity() * std::mem::size_of::<C>()
+            + self.terminals.capacity() * 2 * std::mem::size_of::<C>()
+    }
+}
+
+impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
+    fn node_count(&self) -> usize {
+        self.dims.iter().map(|&d| d as usize).product()
+    }
+
+    fn set_terminal_capacities(&mut self, node: NodeId, source: C, sink: C) -> Result<()> {
+        let p = self.padded_of(node)?;
+        check_capacity(source, "a source link")?;
+        check_capacity(sink, "a sink link")?;
+        let (s0, t0) = self.terminals[p as usize];
+        self.core.add_terminal(p, source.sub(s0), sink.sub(t0))?;
+        self.terminals[p as usize] = (source, sink);
+        Ok(())
+    }
+
+    fn terminal_capacities(&self, node: NodeId) -> Result<(C, C)> {
+        Ok(self.terminals[self.padded_of(node)? as usize])
+    }
+
+    fn terminal_residuals(&self, node: NodeId) -> Result<(C, C)> {
+        Ok(split_residual(self.core.tr[self.padded_of(node)? as usize]))
+    }
+
+    fn maxflow(&mut self) -> Result<C::Flow> {
+        let core = &mut self.core;
+        with_topo!(self, t => core.solve(t, true))
+    }
+
+    fn maxflow_fresh(&mut self) -> Result<C::Flow> {
+        let core = &mut self.core;
+        with_topo!(self, t => core.solve(t, false))
+    }
+
+    fn flow(&self) -> C::Flow {
+        self.core.flow
+    }
+
+    fn segment(&self, node: NodeId) -> Option<Segment> {
+        let p = self.padded_of(node).ok()?;
+        Some(if self.core.in_sink(p) {
+            Segment::Sink
+        } else {
+            Segment::Source
+        })
+    }
+}

@@ -1,0 +1,3 @@
+//! Integration tests of the grabcut crate (one binary, one module per topic).
+
+mod maxflow;

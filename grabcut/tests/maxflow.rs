@@ -1,0 +1,463 @@
+//! Max-flow against a reference solver, cut properties, reuse, grids, overflow,
+//! DIMACS.
+
+use grabcut::Error;
+use grabcut::maxflow::{
+    EdgeId, Graph, GridConnectivity, GridGraph, MaxFlow, NodeId, Segment, dimacs,
+};
+use proptest::prelude::*;
+
+/// A random graph: `n` nodes, terminal capacities, edges `(u, v, cap, rev)`.
+#[derive(Debug, Clone)]
+struct Spec {
+    n: usize,
+    terminals: Vec<(i64, i64)>,
+    edges: Vec<(usize, usize, i64, i64)>,
+}
+
+fn spec(max_nodes: usize, max_cap: i64) -> impl Strategy<Value = Spec> {
+    (2..=max_nodes).prop_flat_map(move |n| {
+        let terms = prop::collection::vec((0..=max_cap, 0..=max_cap), n);
+        let edges = prop::collection::vec((0..n, 0..n, 0..=max_cap, 0..=max_cap), 0..=3 * n);
+        (Just(n), terms, edges).prop_map(|(n, terminals, edges)| Spec {
+            n,
+            terminals,
+            edges: edges.into_iter().filter(|e| e.0 != e.1).collect(),
+        })
+    })
+}
+
+/// Edmonds-Karp on a dense matrix, nodes n (source) and n + 1 (sink).
+fn reference_maxflow(s: &Spec) -> i64 {
+    let n = s.n + 2;
+    let (src, snk) = (s.n, s.n + 1);
+    let mut cap = vec![vec![0i64; n]; n];
+    for (i, &(a, b)) in s.terminals.iter().enumerate() {
+        cap[src][i] += a;
+        cap[i][snk] += b;
+    }
+    for &(u, v, c, r) in &s.edges {
+        cap[u][v] += c;
+        cap[v][u] += r;
+    }
+    let mut flow = 0;
+    loop {
+        let mut prev = vec![usize::MAX; n];
+        prev[src] = src;
+        let mut queue = std::collections::VecDeque::from([src]);
+        while let Some(u) = queue.pop_front() {
+            for v in 0..n {
+                if prev[v] == usize::MAX && cap[u][v] > 0 {
+                    prev[v] = u;
+                    queue.push_back(v);
+                }
+            }
+        }
+        if prev[snk] == usize::MAX {
+            return flow;
+        }
+        let mut b = i64::MAX;
+        let mut v = snk;
+        while v != src {
+            b = b.min(cap[prev[v]][v]);
+            v = prev[v];
+        }
+        let mut v = snk;
+        while v != src {
+            cap[prev[v]][v] -= b;
+            cap[v][prev[v]] += b;
+            v = prev[v];
+        }
+        flow += b;
+    }
+}
+
+fn build_i64(s: &Spec) -> (Graph<i64>, Vec<EdgeId>) {
+    let mut g = Graph::new();
+    g.try_add_nodes(s.n).unwrap();
+    for (i, &(a, b)) in s.terminals.iter().enumerate() {
+        g.set_terminal_capacities(NodeId::new(i as u32), a, b)
+            .unwrap();
+    }
+    let ids = s
+        .edges
+        .iter()
+        .map(|&(u, v, c, r)| {
+            g.add_edge(NodeId::new(u as u32), NodeId::new(v as u32), c, r)
+                .unwrap()
+        })
+        .collect();
+    (g, ids)
+}
+
+/// The capacity of the cut given by the graph's segments, on the spec's capacities.
+fn cut_capacity<G: MaxFlow<i64>>(g: &G, s: &Spec) -> i64 {
+    let side = |i: usize| g.segment(NodeId::new(i as u32)).unwrap();
+    let mut c = 0;
+    for (i, &(a, b)) in s.terminals.iter().enumerate() {
+        match side(i) {
+            Segment::Source => c += b,
+            Segment::Sink => c += a,
+        }
+    }
+    for &(u, v, cu, cv) in &s.edges {
+        match (side(u), side(v)) {
+            (Segment::Source, Segment::Sink) => c += cu,
+            (Segment::Sink, Segment::Source) => c += cv,
+            _ => {}
+        }
+    }
+    c
+}
+
+/// Flow conservation and capacity bounds, from the residuals.
+fn check_flow(g: &Graph<i64>, s: &Spec, ids: &[EdgeId]) -> Result<(), TestCaseError> {
+    let mut excess = vec![0i64; s.n];
+    for (i, &(a, b)) in s.terminals.iter().enumerate() {
+        let (rs, rt) = g.terminal_residuals(NodeId::new(i as u32)).unwrap();
+        // The terminal flows: what the source gives minus what goes to the sink.
+        // Only the net s -> i minus i -> t is observable (common parts are folded).
+        prop_assert!(rs >= 0 && rt >= 0 && (rs == 0 || rt == 0));
+        prop_assert!(rs <= a.max(b) + a && rt <= b + a.max(b));
+        excess[i] += (a - rs) - (b - rt);
+    }
+    for (k, &(u, v, c, r)) in s.edges.iter().enumerate() {
+        let (ru, rv) = g.edge_residuals(ids[k]).unwrap();
+        prop_assert!(ru >= 0 && rv >= 0, "negative residual");
+        prop_assert_eq!(ru + rv, c + r, "pair sum changed");
+        let f = c - ru; // net flow u -> v
+        prop_assert!(f <= c && -f <= r, "capacity exceeded");
+        excess[u] -= f;
+        excess[v] += f;
+    }
+    for (i, e) in excess.iter().enumerate() {
+        prop_assert_eq!(*e, 0, "flow not conserved at node {}", i);
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn bk_equals_reference_and_its_cut(s in spec(10, 20)) {
+        let (mut g, ids) = build_i64(&s);
+        let f = g.maxflow().unwrap();
+        prop_assert_eq!(f, reference_maxflow(&s));
+        prop_assert_eq!(cut_capacity(&g, &s), f);
+        check_flow(&g, &s, &ids)?;
+    }
+
+    #[test]
+    fn integer_and_float_capacities_agree(s in spec(10, 20)) {
+        let (mut gi, _) = build_i64(&s);
+        let mut gf = Graph::<f64>::new();
+        gf.try_add_nodes(s.n).unwrap();
+        let mut g32 = Graph::<i32>::new();
+        g32.try_add_nodes(s.n).unwrap();
+        let mut gf32 = Graph::<f32>::new();
+        gf32.try_add_nodes(s.n).unwrap();
+        for (i, &(a, b)) in s.terminals.iter().enumerate() {
+            let node = NodeId::new(i as u32);
+            gf.set_terminal_capacities(node, a as f64, b as f64).unwrap();
+            g32.set_terminal_capacities(node, a as i32, b as i32).unwrap();
+            gf32.set_terminal_capacities(node, a as f32, b as f32).unwrap();
+        }
+        for &(u, v, c, r) in &s.edges {
+            let (u, v) = (NodeId::new(u as u32), NodeId::new(v as u32));
+            gf.add_edge(u, v, c as f64, r as f64).unwrap();
+            g32.add_edge(u, v, c as i32, r as i32).unwrap();
+            gf32.add_edge(u, v, c as f32, r as f32).unwrap();
+        }
+        let f = gi.maxflow().unwrap();
+        prop_assert_eq!(gf.maxflow().unwrap(), f as f64);
+        prop_assert_eq!(g32.maxflow().unwrap(), f);
+        prop_assert_eq!(gf32.maxflow().unwrap(), f as f64);
+        for i in 0..s.n {
+            let n = NodeId::new(i as u32);
+            prop_assert_eq!(gi.segment(n), g32.segment(n));
+            prop_assert_eq!(gi.segment(n), gf.segment(n));
+        }
+    }
+
+    #[test]
+    fn reused_solve_equals_fresh_solve(
+        s in spec(10, 20),
+        changes in prop::collection::vec((any::<prop::sample::Index>(), 0i64..=20, 0i64..=20, any::<bool>()), 1..12),
+    ) {
+        let (mut g, ids) = build_i64(&s);
+        g.maxflow().unwrap();
+        let mut s2 = s.clone();
+        for (idx, a, b, on_edge) in changes {
+            if on_edge && !s2.edges.is_empty() {
+                let k = idx.index(s2.edges.len());
+                s2.edges[k].2 = a;
+                s2.edges[k].3 = b;
+                g.set_edge_capacities(ids[k], a, b).unwrap();
+            } else {
+                let i = idx.index(s2.n);
+                s2.terminals[i] = (a, b);
+                g.set_terminal_capacities(NodeId::new(i as u32), a, b).unwrap();
+            }
+        }
+        let reused = g.maxflow().unwrap();
+        let (mut fresh, _) = build_i64(&s2);
+        let expected = fresh.maxflow().unwrap();
+        prop_assert_eq!(reused, expected);
+        prop_assert_eq!(reused, reference_maxflow(&s2));
+        prop_assert_eq!(cut_capacity(&g, &s2), reused);
+        // Flow conservation in terms of the original terminal capacities does not
+        // hold after an edge was reparameterised (part of its flow was moved to the
+        // terminals); the residuals must still be consistent.
+        for (k, &(_, _, c, r)) in s2.edges.iter().enumerate() {
+            let (ru, rv) = g.edge_residuals(ids[k]).unwrap();
+            prop_assert!(ru >= 0 && rv >= 0);
+            prop_assert_eq!(ru + rv, c + r);
+        }
+        // A third solve with nothing changed finds nothing more.
+        prop_assert_eq!(g.maxflow().unwrap(), reused);
+        // Solving again with fresh trees from the same residual graph agrees.
+        prop_assert_eq!(g.maxflow_fresh().unwrap(), reused);
+    }
+
+    #[test]
+    fn grid_equals_general_graph(w in 1u32..7, h in 1u32..7, eight in any::<bool>(), seed in any::<u64>()) {
+        let conn = if eight { GridConnectivity::Eight } else { GridConnectivity::Four };
+        let mut grid = GridGraph::<i64>::new_2d(w, h, conn).unwrap();
+        let mut s = Spec { n: (w * h) as usize, terminals: vec![], edges: vec![] };
+        let mut r = seed | 1;
+        let mut next = move |m: i64| { r ^= r << 13; r ^= r >> 7; r ^= r << 17; (r % (m as u64 + 1)) as i64 };
+        for i in 0..s.n {
+            let (a, b) = (next(30), next(30));
+            s.terminals.push((a, b));
+            grid.set_terminal_capacities(NodeId::new(i as u32), a, b).unwrap();
+        }
+        for y in 0..h {
+            for x in 0..w {
+                for (dir, &(dx, dy, _)) in conn.directions().iter().enumerate().step_by(2) {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 { continue; }
+                    let (c, rc) = (next(15), next(15));
+                    let u = (x + w * y) as usize;
+                    let v = (nx as u32 + w * ny as u32) as usize;
+                    grid.set_neighbor_capacities(NodeId::new(u as u32), dir, c, rc).unwrap();
+                    s.edges.push((u, v, c, rc));
+                }
+            }
+        }
+        let f = grid.maxflow().unwrap();
+        prop_assert_eq!(f, reference_maxflow(&s));
+        prop_assert_eq!(cut_capacity(&grid, &s), f);
+        // Reuse on the grid: change some t-links and compare with a fresh graph.
+        for i in (0..s.n).step_by(3) {
+            let (a, b) = (next(30), next(30));
+            s.terminals[i] = (a, b);
+            grid.set_terminal_capacities(NodeId::new(i as u32), a, b).unwrap();
+        }
+        let f2 = grid.maxflow().unwrap();
+        prop_assert_eq!(f2, reference_maxflow(&s));
+        prop_assert_eq!(cut_capacity(&grid, &s), f2);
+    }
+}
+
+#[test]
+fn grid_3d_matches_reference() {
+    let (w, h, d) = (3u32, 3u32, 3u32);
+    let mut g = GridGraph::<i32>::new_3d(w, h, d).unwrap();
+    let mut s = Spec {
+        n: 27,
+        terminals: vec![],
+        edges: vec![],
+    };
+    for i in 0..27u32 {
+        let (a, b) = ((i * 7 % 11) as i64, (i * 5 % 13) as i64);
+        s.terminals.push((a, b));
+        g.set_terminal_capacities(NodeId::new(i), a as i32, b as i32)
+            .unwrap();
+    }
+    for z in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                let u = x + w * (y + h * z);
+                for (dir, (dx, dy, dz)) in [(0usize, (1, 0, 0)), (2, (0, 1, 0)), (4, (0, 0, 1))] {
+                    let (nx, ny, nz) = (x + dx, y + dy, z + dz);
+                    if nx >= w || ny >= h || nz >= d {
+                        continue;
+                    }
+                    let v = nx + w * (ny + h * nz);
+                    let (c, r) = (((u + v) % 4) as i64, ((u * v) % 3) as i64);
+                    g.set_neighbor_capacities(NodeId::new(u), dir, c as i32, r as i32)
+                        .unwrap();
+                    s.edges.push((u as usize, v as usize, c, r));
+                }
+            }
+        }
+    }
+    let f = g.maxflow().unwrap();
+    assert_eq!(f, reference_maxflow(&s));
+}
+
+#[test]
+fn integer_overflow_is_an_error_not_a_wrap() {
+    // Two disjoint paths of 2e9 each: the flow (4e9) needs more than i32; it is
+    // counted in i64 and is right.
+    let mut g = Graph::<i32>::new();
+    let a = g.add_node();
+    let b = g.add_node();
+    g.set_terminal_capacities(a, 2_000_000_000, 2_000_000_000)
+        .unwrap();
+    g.set_terminal_capacities(b, 2_000_000_000, 2_000_000_000)
+        .unwrap();
+    assert_eq!(g.maxflow().unwrap(), 4_000_000_000);
+    // An edge whose two capacities overflow i32.
+    let err = g.add_edge(a, b, i32::MAX, 1).unwrap_err();
+    assert!(matches!(err, Error::Overflow { .. }), "{err}");
+    // i64: terminal capacities whose folded flow overflows are refused when set.
+    let mut g = Graph::<i64>::new();
+    g.try_add_nodes(3).unwrap();
+    g.set_terminal_capacities(NodeId::new(0), i64::MAX / 2, i64::MAX / 2)
+        .unwrap();
+    g.set_terminal_capacities(NodeId::new(1), i64::MAX / 2, i64::MAX / 2)
+        .unwrap();
+    let r = g.set_terminal_capacities(NodeId::new(2), i64::MAX / 2, i64::MAX / 2);
+    assert!(matches!(r, Err(Error::Overflow { .. })), "{r:?}");
+    // ... and so is a flow that overflows while solving.
+    let mut g = Graph::<i64>::new();
+    g.try_add_nodes(2).unwrap();
+    g.set_terminal_capacities(NodeId::new(0), i64::MAX, 0)
+        .unwrap();
+    g.set_terminal_capacities(NodeId::new(1), i64::MAX, 0)
+        .unwrap();
+    let t = g.add_node();
+    g.set_terminal_capacities(t, 0, i64::MAX).unwrap();
+    g.add_edge(NodeId::new(0), t, i64::MAX, 0).unwrap();
+    let u = g.add_node();
+    g.set_terminal_capacities(u, 0, i64::MAX).unwrap();
+    g.add_edge(NodeId::new(1), u, i64::MAX, 0).unwrap();
+    let r = g.maxflow();
+    assert!(matches!(r, Err(Error::Overflow { .. })), "{r:?}");
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    let mut g = Graph::<f64>::new();
+    let a = g.add_node();
+    assert!(matches!(
+        g.add_edge(a, NodeId::new(5), 1.0, 1.0),
+        Err(Error::NodeOutOfRange { node: 5, nodes: 1 })
+    ));
+    assert!(matches!(
+        g.add_edge(a, a, 1.0, 1.0),
+        Err(Error::SelfLoop { node: 0 })
+    ));
+    assert!(matches!(
+        g.set_terminal_capacities(a, -1.0, 0.0),
+        Err(Error::InvalidCapacity { .. })
+    ));
+    assert!(matches!(
+        g.set_terminal_capacities(a, f64::NAN, 0.0),
+        Err(Error::InvalidCapacity { .. })
+    ));
+    assert!(matches!(
+        g.set_terminal_capacities(a, f64::INFINITY, 0.0),
+        Err(Error::InvalidCapacity { .. })
+    ));
+    assert!(matches!(
+        g.set_edge_capacities(EdgeId::new(0), 1.0, 1.0),
+        Err(Error::EdgeOutOfRange { .. })
+    ));
+    assert_eq!(g.segment(NodeId::new(9)), None);
+    assert!(matches!(
+        GridGraph::<i32>::new_2d(0, 5, GridConnectivity::Four),
+        Err(Error::GridSize { .. })
+    ));
+    let mut grid = GridGraph::<i32>::new_2d(2, 2, GridConnectivity::Four).unwrap();
+    assert!(matches!(
+        grid.set_neighbor_capacities(NodeId::new(1), 0, 1, 1),
+        Err(Error::OutsideGrid { .. })
+    ));
+    assert!(matches!(
+        grid.set_neighbor_capacities(NodeId::new(0), 4, 1, 1),
+        Err(Error::NoSuchDirection { .. })
+    ));
+    assert!(matches!(
+        grid.set_terminal_capacities(NodeId::new(4), 1, 1),
+        Err(Error::NodeOutOfRange { .. })
+    ));
+}
+
+#[test]
+fn dimacs_round_trip_and_build() {
+    let text = "c example\np max 6 9\nn 5 s\nn 6 t\na 5 1 10\na 5 2 4\na 1 2 3\na 2 1 1\na 1 3 5\na 2 4 6\na 3 6 7\na 4 6 8\na 5 6 2\n";
+    let p = dimacs::read(text.as_bytes()).unwrap();
+    let mut out = Vec::new();
+    dimacs::write(&p, &mut out).unwrap();
+    assert_eq!(dimacs::read(&out[..]).unwrap(), p);
+    let mut built = dimacs::to_graph::<i32>(&p).unwrap();
+    let f = built.graph.maxflow().unwrap() + built.constant;
+    // s->1 10, s->2 4; 1->3 5 -> t 7; 2->4 6 -> t 8; 1<->2; s->t 2.
+    // Paths: s-1-3-t 5, s-2-4-t 4, s-1-2-4-t min(10-5, 3, 6-4) = 2; plus 2 direct = 13.
+    assert_eq!(f, 13);
+    let cut = built.cut_bytes::<i32>(&p);
+    assert_eq!(cut.len(), 7);
+    assert_eq!(cut[4], b'0');
+    assert_eq!(cut[5], b'1');
+}
+
+#[test]
+fn dimacs_errors_name_the_line() {
+    let cases = [
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 4 5\n", 4, "out of range"),
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 2 -5\n", 4, "negative"),
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 2 x\n", 4, "not an integer"),
+        ("a 1 2 3\n", 1, "before the 'p' line"),
+        ("p max 3 2\nn 1 s\nn 3 t\na 1 2 5\n", 0, "declares 2 arcs"),
+        ("p max 3 0\nn 1 s\n", 0, "no sink"),
+        ("p max 3 0\nn 1 s\nn 1 t\n", 0, "same node"),
+        ("p max 3 0\nq\n", 2, "unknown line"),
+        ("p min 3 0\n", 1, "expected 'p max"),
+    ];
+    for (text, line, needle) in cases {
+        match dimacs::read(text.as_bytes()) {
+            Err(Error::Dimacs { line: l, message }) => {
+                assert_eq!(l, line, "{text:?}: {message}");
+                assert!(message.contains(needle), "{message:?} lacks {needle:?}");
+            }
+            other => panic!("{text:?} gave {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn dimacs_grid_detection() {
+    // A 3x2 4-connected grid, nodes 1..6, s = 7, t = 8.
+    let mut text = String::from("p max 8 18\nn 7 s\nn 8 t\n");
+    let mut m = 0;
+    for y in 0..2u32 {
+        for x in 0..3u32 {
+            let i = 1 + x + 3 * y;
+            if x + 1 < 3 {
+                text += &format!("a {i} {} 3\na {} {i} 2\n", i + 1, i + 1);
+                m += 2;
+            }
+            if y + 1 < 2 {
+                text += &format!("a {i} {} 1\na {} {i} 4\n", i + 3, i + 3);
+                m += 2;
+            }
+        }
+    }
+    text += "a 7 1 9\na 6 8 9\n";
+    m += 2;
+    let text = text.replace("p max 8 18", &format!("p max 8 {m}"));
+    let p = dimacs::read(text.as_bytes()).unwrap();
+    let mut grid = dimacs::to_grid::<i32>(&p).unwrap();
+    assert_eq!(grid.graph.dimensions(), (3, 2, 1));
+    let mut general = dimacs::to_graph::<i32>(&p).unwrap();
+    let fg = grid.graph.maxflow().unwrap();
+    assert_eq!(fg, general.graph.maxflow().unwrap());
+    assert_eq!(grid.cut_bytes::<i32>(&p), general.cut_bytes::<i32>(&p));
+    // Not a grid: an arc joining nodes 1 and 5 (offset 4 in a 3-wide grid).
+    let bad = "p max 8 1\nn 7 s\nn 8 t\na 1 6 1\n";
+    let p = dimacs::read(bad.as_bytes()).unwrap();
+    assert!(dimacs::to_grid::<i32>(&p).is_err());
+}
