@@ -21,9 +21,16 @@ pub(crate) struct Args {
     /// 3-D grid).
     #[arg(long, value_enum, default_value_t = Solver::Bk)]
     solver: Solver,
-    /// Write the cut here: one ASCII `0` (source side) or `1` (sink side) per node.
+    /// Write the cut here: one ASCII `0` (source side) or `1` (sink side) per node
+    /// (with `--then`, the cut of the second problem).
     #[arg(long)]
     cut: Option<PathBuf>,
+    /// A second DIMACS file with the same nodes and edges and other capacities
+    /// (say, the next GrabCut iteration): after solving FILE, give the graph these
+    /// capacities and solve again from the flow and search trees found; the second
+    /// problem is also solved from scratch, to compare time and cut.
+    #[arg(long, value_name = "FILE2")]
+    then: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -38,13 +45,17 @@ fn input_error(e: Error) -> CliError {
     CliError::usage(e.to_string())
 }
 
+fn read_problem(path: &std::path::Path) -> Result<Problem, CliError> {
+    let file = std::fs::File::open(path)
+        .map_err(|e| CliError::usage(format!("cannot open {}: {e}", path.display())))?;
+    dimacs::read(BufReader::with_capacity(1 << 20, file))
+        .map_err(|e| CliError::usage(format!("{}: {e}", path.display())))
+}
+
 /// Prints `{"nodes", "arcs", "flow", "read_s", "build_s", "solve_s", ...}`.
 pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let t0 = Instant::now();
-    let file = std::fs::File::open(&args.file)
-        .map_err(|e| CliError::usage(format!("cannot open {}: {e}", args.file.display())))?;
-    let problem = dimacs::read(BufReader::with_capacity(1 << 20, file))
-        .map_err(|e| CliError::usage(format!("{}: {e}", args.file.display())))?;
+    let problem = read_problem(&args.file)?;
     let read_s = t0.elapsed().as_secs_f64();
     // i32 capacities when every capacity and sum fits, else i64.
     match solve::<i32>(&problem, args.solver, read_s, args) {
@@ -79,16 +90,31 @@ where
         Solver::Bk => {
             let built = dimacs::to_graph::<C>(problem).map_err(classify)?;
             let heap = built.graph.heap_bytes();
-            finish(problem, built, heap, t1, read_s, "bk", args)
+            let ops = Ops {
+                build: dimacs::to_graph::<C>,
+                update: dimacs::update_graph::<C>,
+            };
+            finish(problem, built, heap, t1, read_s, "bk", args, ops)
         }
         Solver::Grid => {
             let built = dimacs::to_grid::<C>(problem).map_err(classify)?;
             let heap = built.graph.heap_bytes();
-            finish(problem, built, heap, t1, read_s, "grid", args)
+            let ops = Ops {
+                build: dimacs::to_grid::<C>,
+                update: dimacs::update_grid::<C>,
+            };
+            finish(problem, built, heap, t1, read_s, "grid", args, ops)
         }
     }
 }
 
+/// How to build a backend's graph from a problem and how to update it.
+struct Ops<G> {
+    build: fn(&Problem) -> grabcut::Result<Built<G>>,
+    update: fn(&mut Built<G>, &Problem) -> grabcut::Result<dimacs::Changes>,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn finish<C, G>(
     problem: &Problem,
     mut built: Built<G>,
@@ -97,6 +123,7 @@ fn finish<C, G>(
     read_s: f64,
     solver: &str,
     args: &Args,
+    ops: Ops<G>,
 ) -> Result<(), Failure>
 where
     C: Capacity<Flow = i64>,
@@ -107,8 +134,39 @@ where
     let flow = built.graph.maxflow().map_err(classify)?;
     let solve_s = t2.elapsed().as_secs_f64();
     let total = flow.checked_add(built.constant).ok_or(Failure::Overflow)?;
+    let mut then = serde_json::Value::Null;
+    let mut cut_problem = problem;
+    let second;
+    if let Some(path) = &args.then {
+        second = read_problem(path).map_err(Failure::Cli)?;
+        let t3 = Instant::now();
+        let changes = (ops.update)(&mut built, &second).map_err(classify)?;
+        let update_s = t3.elapsed().as_secs_f64();
+        let t4 = Instant::now();
+        let reused = built.graph.maxflow().map_err(classify)?;
+        let resolve_s = t4.elapsed().as_secs_f64();
+        let t5 = Instant::now();
+        let mut fresh = (ops.build)(&second).map_err(classify)?;
+        let fresh_build_s = t5.elapsed().as_secs_f64();
+        let t6 = Instant::now();
+        let fresh_flow = fresh.graph.maxflow().map_err(classify)?;
+        let fresh_solve_s = t6.elapsed().as_secs_f64();
+        let same_cut = fresh.cut_bytes::<C>(&second) == built.cut_bytes::<C>(&second);
+        then = json!({
+            "flow": reused.checked_add(built.constant).ok_or(Failure::Overflow)?,
+            "fresh_flow": fresh_flow.checked_add(fresh.constant).ok_or(Failure::Overflow)?,
+            "same_cut": same_cut,
+            "changed_terminals": changes.terminals,
+            "changed_edges": changes.edges,
+            "update_s": update_s,
+            "resolve_s": resolve_s,
+            "fresh_build_s": fresh_build_s,
+            "fresh_solve_s": fresh_solve_s,
+        });
+        cut_problem = &second;
+    }
     if let Some(path) = &args.cut {
-        std::fs::write(path, built.cut_bytes::<C>(problem)).map_err(|e| {
+        std::fs::write(path, built.cut_bytes::<C>(cut_problem)).map_err(|e| {
             Failure::Cli(CliError::failure(format!(
                 "cannot write {}: {e}",
                 path.display()
@@ -128,6 +186,7 @@ where
             "capacity_type": std::any::type_name::<C>(),
             "graph_mb": heap_bytes as f64 / 1e6,
             "peak_rss_mb": peak_rss_mb(),
+            "then": then,
         })
     );
     Ok(())

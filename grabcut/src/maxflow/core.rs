@@ -47,19 +47,39 @@ pub(crate) trait Topology {
     fn sister(&self, a: u32) -> u32;
 }
 
-/// Per-node and per-arc state of the algorithm (structure of arrays).
+/// The state of one node, kept together: growth and adoption read all of it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Node<C> {
+    /// The arc to the parent, or `NONE`, `TERMINAL`, `ORPHAN`.
+    parent: u32,
+    /// Active-list link: `NONE` = not queued; the last node links to itself.
+    next: u32,
+    /// Time stamp of `dist`.
+    ts: u32,
+    /// Distance to the terminal (a heuristic: correctness never depends on it).
+    dist: u32,
+    /// Signed terminal residual: > 0 from the source, < 0 to the sink.
+    pub(crate) tr: C,
+    flags: u8,
+}
+
+impl<C: Capacity> Node<C> {
+    const FREE: Self = Self {
+        parent: NONE,
+        next: NONE,
+        ts: 0,
+        dist: 0,
+        tr: C::ZERO,
+        flags: 0,
+    };
+}
+
+/// Per-node and per-arc state of the algorithm.
 #[derive(Debug, Clone)]
 pub(crate) struct Core<C: Capacity> {
-    /// Signed terminal residual per node.
-    pub(crate) tr: Vec<C>,
+    pub(crate) nodes: Vec<Node<C>>,
     /// Residual capacity per arc.
     pub(crate) rcap: Vec<C>,
-    parent: Vec<u32>,
-    /// Active-list link: `NONE` = not queued; the last node links to itself.
-    next: Vec<u32>,
-    ts: Vec<u32>,
-    dist: Vec<u32>,
-    flags: Vec<u8>,
     queue: [(u32, u32); 2],
     orphans: VecDeque<u32>,
     /// Nodes marked since the last solve.
@@ -72,13 +92,8 @@ pub(crate) struct Core<C: Capacity> {
 impl<C: Capacity> Core<C> {
     pub(crate) fn new(nodes: usize, arcs: usize) -> Self {
         Self {
-            tr: vec![C::ZERO; nodes],
+            nodes: vec![Node::FREE; nodes],
             rcap: vec![C::ZERO; arcs],
-            parent: vec![NONE; nodes],
-            next: vec![NONE; nodes],
-            ts: vec![0; nodes],
-            dist: vec![0; nodes],
-            flags: vec![0; nodes],
             queue: [(NONE, NONE); 2],
             orphans: VecDeque::new(),
             marked: Vec::new(),
@@ -89,42 +104,35 @@ impl<C: Capacity> Core<C> {
     }
 
     pub(crate) fn nodes(&self) -> usize {
-        self.tr.len()
+        self.nodes.len()
+    }
+
+    /// The signed terminal residual of node `i`.
+    pub(crate) fn tr(&self, i: u32) -> C {
+        self.nodes[i as usize].tr
     }
 
     /// Adds a node (general graphs grow).
     pub(crate) fn push_node(&mut self) {
-        self.tr.push(C::ZERO);
-        self.parent.push(NONE);
-        self.next.push(NONE);
-        self.ts.push(0);
-        self.dist.push(0);
-        self.flags.push(0);
+        self.nodes.push(Node::FREE);
     }
 
     /// Bytes held per node and in total by the arrays here.
     pub(crate) fn heap_bytes(&self) -> usize {
-        let c = std::mem::size_of::<C>();
-        self.tr.capacity() * c
-            + self.rcap.capacity() * c
-            + (self.parent.capacity()
-                + self.next.capacity()
-                + self.ts.capacity()
-                + self.dist.capacity())
-                * 4
-            + self.flags.capacity()
+        self.nodes.capacity() * std::mem::size_of::<Node<C>>()
+            + self.rcap.capacity() * std::mem::size_of::<C>()
             + self.orphans.capacity() * 4
             + self.marked.capacity() * 4
     }
 
     #[inline]
     fn is_sink(&self, i: u32) -> bool {
-        self.flags[i as usize] & IS_SINK != 0
+        self.nodes[i as usize].flags & IS_SINK != 0
     }
 
     #[inline]
     fn set_sink(&mut self, i: u32, sink: bool) {
-        let f = &mut self.flags[i as usize];
+        let f = &mut self.nodes[i as usize].flags;
         if sink {
             *f |= IS_SINK;
         } else {
@@ -134,7 +142,7 @@ impl<C: Capacity> Core<C> {
 
     /// Whether node `i` ended on the sink side (free nodes count as source side).
     pub(crate) fn in_sink(&self, i: u32) -> bool {
-        self.parent[i as usize] != NONE && self.is_sink(i)
+        self.nodes[i as usize].parent != NONE && self.is_sink(i)
     }
 
     /// Marks a node for tree repair at the next solve (no-op before the first).
@@ -142,7 +150,7 @@ impl<C: Capacity> Core<C> {
         if self.solves == 0 {
             return;
         }
-        let f = &mut self.flags[i as usize];
+        let f = &mut self.nodes[i as usize].flags;
         if *f & MARKED == 0 {
             *f |= MARKED;
             self.marked.push(i);
@@ -159,7 +167,7 @@ impl<C: Capacity> Core<C> {
             what: "a terminal capacity",
             ty: std::any::type_name::<C>(),
         };
-        let tr = self.tr[i as usize];
+        let tr = self.nodes[i as usize].tr;
         let (cs, ct) = if tr > C::ZERO {
             (source.checked_add(tr).ok_or_else(overflow)?, sink)
         } else {
@@ -171,7 +179,7 @@ impl<C: Capacity> Core<C> {
             what: "the flow",
             ty: std::any::type_name::<C>(),
         })?;
-        self.tr[i as usize] = new_tr;
+        self.nodes[i as usize].tr = new_tr;
         self.mark(i);
         Ok(())
     }
@@ -236,15 +244,15 @@ impl<C: Capacity> Core<C> {
 
     #[inline]
     fn set_active(&mut self, i: u32) {
-        if self.next[i as usize] == NONE {
+        if self.nodes[i as usize].next == NONE {
             let (first, last) = &mut self.queue[1];
             if *last != NONE {
-                self.next[*last as usize] = i;
+                self.nodes[*last as usize].next = i;
             } else {
                 *first = i;
             }
             *last = i;
-            self.next[i as usize] = i;
+            self.nodes[i as usize].next = i;
         }
     }
 
@@ -259,14 +267,14 @@ impl<C: Capacity> Core<C> {
                     return None;
                 }
             }
-            let n = self.next[i as usize];
+            let n = self.nodes[i as usize].next;
             if n == i {
                 self.queue[0] = (NONE, NONE);
             } else {
                 self.queue[0].0 = n;
             }
-            self.next[i as usize] = NONE;
-            if self.parent[i as usize] != NONE {
+            self.nodes[i as usize].next = NONE;
+            if self.nodes[i as usize].parent != NONE {
                 return Some(i);
             }
         }
@@ -275,7 +283,7 @@ impl<C: Capacity> Core<C> {
     fn tick(&mut self) {
         if self.time == u32::MAX - 1 {
             // Time stamps only say "fresh in this round"; resetting them all is safe.
-            self.ts.iter_mut().for_each(|t| *t = 0);
+            self.nodes.iter_mut().for_each(|n| n.ts = 0);
             self.time = 0;
         }
         self.time += 1;
@@ -288,21 +296,21 @@ impl<C: Capacity> Core<C> {
         self.orphans.clear();
         self.time = 0;
         for &i in &self.marked {
-            self.flags[i as usize] &= !MARKED;
+            self.nodes[i as usize].flags &= !MARKED;
         }
         self.marked.clear();
         for i in 0..self.nodes() as u32 {
             let iu = i as usize;
-            self.next[iu] = NONE;
-            self.ts[iu] = 0;
-            let tr = self.tr[iu];
+            self.nodes[iu].next = NONE;
+            self.nodes[iu].ts = 0;
+            let tr = self.nodes[iu].tr;
             if tr != C::ZERO {
                 self.set_sink(i, tr < C::ZERO);
-                self.parent[iu] = TERMINAL;
+                self.nodes[iu].parent = TERMINAL;
                 self.set_active(i);
-                self.dist[iu] = 1;
+                self.nodes[iu].dist = 1;
             } else {
-                self.parent[iu] = NONE;
+                self.nodes[iu].parent = NONE;
             }
         }
     }
@@ -315,29 +323,29 @@ impl<C: Capacity> Core<C> {
         let marked = std::mem::take(&mut self.marked);
         for &i in &marked {
             // Unmark as we go: a neighbour still marked is handled in its own turn.
-            self.flags[i as usize] &= !MARKED;
+            self.nodes[i as usize].flags &= !MARKED;
             let iu = i as usize;
             self.set_active(i);
-            let tr = self.tr[iu];
+            let tr = self.nodes[iu].tr;
             if tr == C::ZERO {
-                if self.parent[iu] != NONE {
-                    self.parent[iu] = ORPHAN;
+                if self.nodes[iu].parent != NONE {
+                    self.nodes[iu].parent = ORPHAN;
                     self.orphans.push_back(i);
                 }
                 continue;
             }
             let to_sink = tr < C::ZERO;
-            if self.parent[iu] == NONE || self.is_sink(i) != to_sink {
+            if self.nodes[iu].parent == NONE || self.is_sink(i) != to_sink {
                 self.set_sink(i, to_sink);
                 for a in topo.arcs(i) {
                     let j = topo.head(a);
                     let ju = j as usize;
-                    if self.flags[ju] & MARKED != 0 {
+                    if self.nodes[ju].flags & MARKED != 0 {
                         continue;
                     }
-                    let pj = self.parent[ju];
+                    let pj = self.nodes[ju].parent;
                     if pj == topo.sister(a) {
-                        self.parent[ju] = ORPHAN;
+                        self.nodes[ju].parent = ORPHAN;
                         self.orphans.push_back(j);
                     }
                     // j in the other tree with a residual towards/from i: a path may exist.
@@ -351,9 +359,9 @@ impl<C: Capacity> Core<C> {
                     }
                 }
             }
-            self.parent[iu] = TERMINAL;
-            self.ts[iu] = self.time;
-            self.dist[iu] = 1;
+            self.nodes[iu].parent = TERMINAL;
+            self.nodes[iu].ts = self.time;
+            self.nodes[iu].dist = 1;
         }
         self.marked = marked;
         self.marked.clear();
@@ -373,8 +381,8 @@ impl<C: Capacity> Core<C> {
         loop {
             let mut i = current;
             if i != NONE {
-                self.next[i as usize] = NONE;
-                if self.parent[i as usize] == NONE {
+                self.nodes[i as usize].next = NONE;
+                if self.nodes[i as usize].parent == NONE {
                     i = NONE;
                 }
             }
@@ -388,7 +396,7 @@ impl<C: Capacity> Core<C> {
             self.tick();
             if middle != NONE {
                 // Keep i current: it may have more arcs to the other tree.
-                self.next[i as usize] = i;
+                self.nodes[i as usize].next = i;
                 current = i;
                 self.augment(topo, middle)?;
                 self.adopt_all(topo);
@@ -406,7 +414,7 @@ impl<C: Capacity> Core<C> {
     fn grow<T: Topology>(&mut self, topo: &T, i: u32) -> u32 {
         let iu = i as usize;
         let sink = self.is_sink(i);
-        let (ts_i, dist_i) = (self.ts[iu], self.dist[iu]);
+        let (ts_i, dist_i) = (self.nodes[iu].ts, self.nodes[iu].dist);
         for a in topo.arcs(i) {
             let s = topo.sister(a);
             // Residual in the direction of growth: out of i for S, into i for T.
@@ -420,19 +428,19 @@ impl<C: Capacity> Core<C> {
             }
             let j = topo.head(a);
             let ju = j as usize;
-            if self.parent[ju] == NONE {
+            if self.nodes[ju].parent == NONE {
                 self.set_sink(j, sink);
-                self.parent[ju] = s;
-                self.ts[ju] = ts_i;
-                self.dist[ju] = dist_i + 1;
+                self.nodes[ju].parent = s;
+                self.nodes[ju].ts = ts_i;
+                self.nodes[ju].dist = dist_i + 1;
                 self.set_active(j);
             } else if self.is_sink(j) != sink {
                 return if sink { s } else { a };
-            } else if self.ts[ju] <= ts_i && self.dist[ju] > dist_i {
+            } else if self.nodes[ju].ts <= ts_i && self.nodes[ju].dist > dist_i {
                 // Heuristic: a shorter path to the terminal through i.
-                self.parent[ju] = s;
-                self.ts[ju] = ts_i;
-                self.dist[ju] = dist_i + 1;
+                self.nodes[ju].parent = s;
+                self.nodes[ju].ts = ts_i;
+                self.nodes[ju].dist = dist_i + 1;
             }
         }
         NONE
@@ -444,7 +452,7 @@ impl<C: Capacity> Core<C> {
         let mut b = self.rcap[middle as usize];
         let mut i = topo.head(mid_s);
         loop {
-            let a = self.parent[i as usize];
+            let a = self.nodes[i as usize].parent;
             if a == TERMINAL {
                 break;
             }
@@ -454,12 +462,12 @@ impl<C: Capacity> Core<C> {
             }
             i = topo.head(a);
         }
-        if self.tr[i as usize] < b {
-            b = self.tr[i as usize];
+        if self.nodes[i as usize].tr < b {
+            b = self.nodes[i as usize].tr;
         }
         let mut i = topo.head(middle);
         loop {
-            let a = self.parent[i as usize];
+            let a = self.nodes[i as usize].parent;
             if a == TERMINAL {
                 break;
             }
@@ -469,7 +477,7 @@ impl<C: Capacity> Core<C> {
             }
             i = topo.head(a);
         }
-        let sink_res = self.tr[i as usize].neg();
+        let sink_res = self.nodes[i as usize].tr.neg();
         if sink_res < b {
             b = sink_res;
         }
@@ -479,7 +487,7 @@ impl<C: Capacity> Core<C> {
         self.rcap[middle as usize] = self.rcap[middle as usize].sub(b);
         let mut i = topo.head(mid_s);
         loop {
-            let a = self.parent[i as usize];
+            let a = self.nodes[i as usize].parent;
             if a == TERMINAL {
                 break;
             }
@@ -491,13 +499,13 @@ impl<C: Capacity> Core<C> {
             }
             i = topo.head(a);
         }
-        self.tr[i as usize] = self.tr[i as usize].sub(b);
-        if self.tr[i as usize] <= C::ZERO {
+        self.nodes[i as usize].tr = self.nodes[i as usize].tr.sub(b);
+        if self.nodes[i as usize].tr <= C::ZERO {
             self.set_orphan_front(i);
         }
         let mut i = topo.head(middle);
         loop {
-            let a = self.parent[i as usize];
+            let a = self.nodes[i as usize].parent;
             if a == TERMINAL {
                 break;
             }
@@ -509,8 +517,8 @@ impl<C: Capacity> Core<C> {
             }
             i = topo.head(a);
         }
-        self.tr[i as usize] = self.tr[i as usize].add(b);
-        if self.tr[i as usize] >= C::ZERO {
+        self.nodes[i as usize].tr = self.nodes[i as usize].tr.add(b);
+        if self.nodes[i as usize].tr >= C::ZERO {
             self.set_orphan_front(i);
         }
         self.flow = C::flow_add(self.flow, b).ok_or(Error::Overflow {
@@ -522,13 +530,13 @@ impl<C: Capacity> Core<C> {
 
     #[inline]
     fn set_orphan_front(&mut self, i: u32) {
-        self.parent[i as usize] = ORPHAN;
+        self.nodes[i as usize].parent = ORPHAN;
         self.orphans.push_front(i);
     }
 
     #[inline]
     fn set_orphan_rear(&mut self, i: u32) {
-        self.parent[i as usize] = ORPHAN;
+        self.nodes[i as usize].parent = ORPHAN;
         self.orphans.push_back(i);
     }
 
@@ -556,7 +564,7 @@ impl<C: Capacity> Core<C> {
                 continue;
             }
             let j0 = topo.head(a0);
-            if self.is_sink(j0) != sink || self.parent[j0 as usize] == NONE {
+            if self.is_sink(j0) != sink || self.nodes[j0 as usize].parent == NONE {
                 continue;
             }
             // Walk up from j0 to a terminal or a node stamped in this round.
@@ -564,15 +572,15 @@ impl<C: Capacity> Core<C> {
             let mut d = 0u32;
             let valid = loop {
                 let ju = j as usize;
-                if self.ts[ju] == time {
-                    d = d.saturating_add(self.dist[ju]);
+                if self.nodes[ju].ts == time {
+                    d = d.saturating_add(self.nodes[ju].dist);
                     break true;
                 }
-                let a = self.parent[ju];
+                let a = self.nodes[ju].parent;
                 d = d.saturating_add(1);
                 if a == TERMINAL {
-                    self.ts[ju] = time;
-                    self.dist[ju] = 1;
+                    self.nodes[ju].ts = time;
+                    self.nodes[ju].dist = 1;
                     break true;
                 }
                 if a == ORPHAN {
@@ -587,26 +595,26 @@ impl<C: Capacity> Core<C> {
                 }
                 // Stamp the path with its distances.
                 let mut j = j0;
-                while self.ts[j as usize] != time {
-                    self.ts[j as usize] = time;
-                    self.dist[j as usize] = d;
+                while self.nodes[j as usize].ts != time {
+                    self.nodes[j as usize].ts = time;
+                    self.nodes[j as usize].dist = d;
                     d -= 1;
-                    j = topo.head(self.parent[j as usize]);
+                    j = topo.head(self.nodes[j as usize].parent);
                 }
             }
         }
         let iu = i as usize;
         if best != NONE {
-            self.parent[iu] = best;
-            self.ts[iu] = time;
-            self.dist[iu] = best_d + 1;
+            self.nodes[iu].parent = best;
+            self.nodes[iu].ts = time;
+            self.nodes[iu].dist = best_d + 1;
             return;
         }
-        self.parent[iu] = NONE;
+        self.nodes[iu].parent = NONE;
         for a0 in topo.arcs(i) {
             let j = topo.head(a0);
             let ju = j as usize;
-            let pj = self.parent[ju];
+            let pj = self.nodes[ju].parent;
             if self.is_sink(j) != sink || pj == NONE {
                 continue;
             }

@@ -465,3 +465,128 @@ pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<
         constant: r.constant,
     })
 }
+
+/// What [`update_graph`] and [`update_grid`] changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Changes {
+    /// Nodes whose terminal capacities changed.
+    pub terminals: usize,
+    /// Edges whose capacities changed.
+    pub edges: usize,
+}
+
+fn same_topology(built_nodes: usize, r: &Reduced, edges: usize) -> Result<()> {
+    if built_nodes != r.inner.len() || edges != r.edges.len() {
+        return Err(Error::Dimacs {
+            line: 0,
+            message: format!(
+                "the new problem has {} nodes and {} edges, the graph {built_nodes} and {edges}",
+                r.inner.len(),
+                r.edges.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
+fn update_terminals<C, G>(g: &mut G, r: &Reduced) -> Result<usize>
+where
+    C: Capacity + TryFromI64,
+    G: MaxFlow<C>,
+{
+    let mut changed = 0;
+    for (i, &(cs, ct)) in r.tlinks.iter().enumerate() {
+        let node = NodeId(i as u32);
+        let new = (to_cap::<C>(cs)?, to_cap::<C>(ct)?);
+        if g.terminal_capacities(node)? != new {
+            g.set_terminal_capacities(node, new.0, new.1)?;
+            changed += 1;
+        }
+    }
+    Ok(changed)
+}
+
+/// Gives a built general graph the capacities of another problem with the same
+/// nodes and edges (for instance the next GrabCut iteration), so that the next
+/// solve continues from the current flow and trees.
+///
+/// # Errors
+/// [`Error::Dimacs`] (line 0) if the topology differs; [`Error::Overflow`].
+pub fn update_graph<C: Capacity + TryFromI64>(
+    built: &mut Built<Graph<C>>,
+    p: &Problem,
+) -> Result<Changes> {
+    let r = reduce(p)?;
+    same_topology(built.graph.node_count(), &r, built.graph.edge_count())?;
+    let mut changes = Changes {
+        terminals: update_terminals(&mut built.graph, &r)?,
+        edges: 0,
+    };
+    for (e, &(u, v, c, rc)) in r.edges.iter().enumerate() {
+        let id = super::EdgeId(e as u32);
+        if built.graph.edge_endpoints(id)? != (NodeId(u), NodeId(v)) {
+            return Err(Error::Dimacs {
+                line: 0,
+                message: format!("edge {e} joins other nodes in the new problem"),
+            });
+        }
+        let new = (to_cap::<C>(c)?, to_cap::<C>(rc)?);
+        if built.graph.edge_capacities(id)? != new {
+            built.graph.set_edge_capacities(id, new.0, new.1)?;
+            changes.edges += 1;
+        }
+    }
+    built.constant = r.constant;
+    Ok(changes)
+}
+
+/// [`update_graph`] for a grid built by [`to_grid`].
+///
+/// # Errors
+/// As [`update_graph`], and [`Error::NotAGrid`] if an edge is not a grid edge.
+pub fn update_grid<C: Capacity + TryFromI64>(
+    built: &mut Built<GridGraph<C>>,
+    p: &Problem,
+) -> Result<Changes> {
+    let r = reduce(p)?;
+    let g = &mut built.graph;
+    if g.node_count() != r.inner.len() {
+        return Err(Error::Dimacs {
+            line: 0,
+            message: "the new problem has another node count".into(),
+        });
+    }
+    let mut changes = Changes {
+        terminals: update_terminals(g, &r)?,
+        edges: 0,
+    };
+    let (w, h, _) = g.dimensions();
+    let dirs = g.connectivity().directions();
+    for &(u, v, c, rc) in &r.edges {
+        let dir = grid_direction(dirs, u64::from(w), u64::from(h), u, v).ok_or_else(|| {
+            Error::NotAGrid {
+                reason: format!("nodes {u} and {v} are not grid neighbours"),
+            }
+        })?;
+        let new = (to_cap::<C>(c)?, to_cap::<C>(rc)?);
+        if g.neighbor_capacities(NodeId(u), dir)? != new {
+            g.set_neighbor_capacities(NodeId(u), dir, new.0, new.1)?;
+            changes.edges += 1;
+        }
+    }
+    built.constant = r.constant;
+    Ok(changes)
+}
+
+/// The direction from grid node `u` to grid node `v`, if they are neighbours.
+fn grid_direction(dirs: &[(i64, i64, i64)], w: u64, h: u64, u: u32, v: u32) -> Option<usize> {
+    let (u, v) = (u64::from(u), u64::from(v));
+    let (ux, uy, uz) = (u % w, (u / w) % h, u / (w * h));
+    let (vx, vy, vz) = (v % w, (v / w) % h, v / (w * h));
+    let step = (
+        vx as i64 - ux as i64,
+        vy as i64 - uy as i64,
+        vz as i64 - uz as i64,
+    );
+    dirs.iter().position(|&s| s == step)
+}

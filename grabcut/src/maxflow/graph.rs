@@ -4,7 +4,8 @@
 //! contiguously (CSR), built on the first solve; each arc holds its head, its
 //! sister and its residual. With i32 capacities that is 12 bytes an arc, plus 2 for
 //! the edge-to-arc map and 4 for the edge's original capacities (so an edge can
-//! later be set to new absolute capacities), against BK 3.04's 32.
+//! later be set to new absolute capacities): 18 against BK 3.04's 32. A node takes
+//! 25 bytes plus 8 for its original terminal capacities, against BK's 48.
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
@@ -58,20 +59,14 @@ pub struct Graph<C: Capacity> {
     csr: Csr,
     /// Original terminal capacities (source, sink) of each node.
     terminals: Vec<(C, C)>,
-    /// Endpoints and original capacities of each edge.
-    edges: Vec<EdgeRecord<C>>,
-    /// Arc of each edge's u -> v direction, once built.
+    /// Original capacities `(u -> v, v -> u)` of every edge.
+    original: Vec<(C, C)>,
+    /// Endpoints of the edges not laid out yet (`built_edges..`).
+    pending: Vec<(u32, u32)>,
+    /// Arc of each built edge's u -> v direction.
     edge_arc: Vec<u32>,
-    /// Edges `edge_arc.len()..` are not in the CSR yet.
+    /// Edges `..built_edges` are in the CSR arrays.
     built_edges: usize,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct EdgeRecord<C> {
-    u: u32,
-    v: u32,
-    cap: C,
-    rev: C,
 }
 
 impl<C: Capacity> Default for Graph<C> {
@@ -91,12 +86,13 @@ impl<C: Capacity> Graph<C> {
     #[must_use]
     pub fn with_capacity(nodes: usize, edges: usize) -> Self {
         let mut core = Core::new(0, 0);
-        core.tr.reserve(nodes);
+        core.nodes.reserve(nodes);
         Self {
             core,
             csr: Csr::default(),
             terminals: Vec::with_capacity(nodes),
-            edges: Vec::with_capacity(edges),
+            original: Vec::with_capacity(edges),
+            pending: Vec::with_capacity(edges),
             edge_arc: Vec::new(),
             built_edges: 0,
         }
@@ -135,7 +131,7 @@ impl<C: Capacity> Graph<C> {
     /// The number of edges.
     #[must_use]
     pub fn edge_count(&self) -> usize {
-        self.edges.len()
+        self.original.len()
     }
 
     fn check_node(&self, node: NodeId) -> Result<u32> {
@@ -170,7 +166,7 @@ impl<C: Capacity> Graph<C> {
             what: "an edge's two capacities",
             ty: std::any::type_name::<C>(),
         })?;
-        let arcs = 2 * (self.edges.len() as u64 + 1);
+        let arcs = 2 * (self.original.len() as u64 + 1);
         if arcs > MAX_INDEX {
             return Err(Error::TooLarge {
                 what: "arcs",
@@ -178,13 +174,9 @@ impl<C: Capacity> Graph<C> {
                 limit: MAX_INDEX,
             });
         }
-        self.edges.push(EdgeRecord {
-            u,
-            v,
-            cap,
-            rev: rev_cap,
-        });
-        Ok(EdgeId(self.edges.len() as u32 - 1))
+        self.original.push((cap, rev_cap));
+        self.pending.push((u, v));
+        Ok(EdgeId(self.original.len() as u32 - 1))
     }
 
     /// Lays the arcs out for solving (per-node contiguous arrays). The first solve
@@ -197,26 +189,31 @@ impl<C: Capacity> Graph<C> {
     /// Builds (or rebuilds) the CSR arrays from the edges, keeping the residuals of
     /// edges already built.
     fn build(&mut self) {
-        if self.built_edges == self.edges.len() && !self.csr.first.is_empty() {
+        if self.pending.is_empty() && !self.csr.first.is_empty() {
             return;
         }
         let n = self.core.nodes();
-        let m = self.edges.len();
-        // Residuals of every edge in edge order: built ones from the old arrays,
-        // new ones from their capacities.
+        let m = self.original.len();
+        // Endpoints and residuals of every edge in edge order: built ones from the
+        // old arrays, new ones from their capacities.
+        let mut ends: Vec<(u32, u32)> = Vec::with_capacity(m);
         let mut res: Vec<(C, C)> = Vec::with_capacity(m);
-        for (e, &a) in self.edge_arc.iter().enumerate().take(self.built_edges) {
-            let _ = e;
+        for &a in &self.edge_arc {
             let s = self.csr.sister[a as usize];
+            ends.push((self.csr.head[s as usize], self.csr.head[a as usize]));
             res.push((self.core.rcap[a as usize], self.core.rcap[s as usize]));
         }
-        for rec in &self.edges[self.built_edges..] {
-            res.push((rec.cap, rec.rev));
-        }
+        ends.append(&mut self.pending);
+        self.pending = Vec::new();
+        res.extend_from_slice(&self.original[self.built_edges..]);
+        // Free the old arrays before allocating the new ones.
+        self.csr = Csr::default();
+        self.core.rcap = Vec::new();
+        self.edge_arc = Vec::new();
         let mut first = vec![0u32; n + 1];
-        for rec in &self.edges {
-            first[rec.u as usize + 1] += 1;
-            first[rec.v as usize + 1] += 1;
+        for &(u, v) in &ends {
+            first[u as usize + 1] += 1;
+            first[v as usize + 1] += 1;
         }
         for i in 0..n {
             first[i + 1] += first[i];
@@ -226,13 +223,13 @@ impl<C: Capacity> Graph<C> {
         let mut sister = vec![0u32; 2 * m];
         let mut rcap = vec![C::ZERO; 2 * m];
         let mut edge_arc = vec![0u32; m];
-        for (e, rec) in self.edges.iter().enumerate() {
-            let a = fill[rec.u as usize];
-            fill[rec.u as usize] += 1;
-            let b = fill[rec.v as usize];
-            fill[rec.v as usize] += 1;
-            head[a as usize] = rec.v;
-            head[b as usize] = rec.u;
+        for (e, &(u, v)) in ends.iter().enumerate() {
+            let a = fill[u as usize];
+            fill[u as usize] += 1;
+            let b = fill[v as usize];
+            fill[v as usize] += 1;
+            head[a as usize] = v;
+            head[b as usize] = u;
             sister[a as usize] = b;
             sister[b as usize] = a;
             rcap[a as usize] = res[e].0;
@@ -259,27 +256,20 @@ impl<C: Capacity> Graph<C> {
     /// # Errors
     /// [`Error::EdgeOutOfRange`], [`Error::InvalidCapacity`], [`Error::Overflow`].
     pub fn set_edge_capacities(&mut self, edge: EdgeId, cap: C, rev_cap: C) -> Result<()> {
-        let e = edge.0 as usize;
-        if e >= self.edges.len() {
-            return Err(Error::EdgeOutOfRange {
-                edge: u64::from(edge.0),
-                edges: self.edges.len() as u64,
-            });
-        }
+        let e = self.check_edge(edge)?;
         check_capacity(cap, "an edge")?;
         check_capacity(rev_cap, "an edge")?;
         cap.checked_add(rev_cap).ok_or(Error::Overflow {
             what: "an edge's two capacities",
             ty: std::any::type_name::<C>(),
         })?;
-        let old = self.edges[e];
+        let (c0, r0) = self.original[e];
         if e < self.built_edges {
             let a = self.edge_arc[e];
             self.core
-                .add_arc_capacity(&self.csr, a, cap.sub(old.cap), rev_cap.sub(old.rev))?;
+                .add_arc_capacity(&self.csr, a, cap.sub(c0), rev_cap.sub(r0))?;
         }
-        self.edges[e].cap = cap;
-        self.edges[e].rev = rev_cap;
+        self.original[e] = (cap, rev_cap);
         Ok(())
     }
 
@@ -289,13 +279,7 @@ impl<C: Capacity> Graph<C> {
     /// # Errors
     /// [`Error::EdgeOutOfRange`].
     pub fn edge_residuals(&self, edge: EdgeId) -> Result<(C, C)> {
-        let e = edge.0 as usize;
-        if e >= self.edges.len() {
-            return Err(Error::EdgeOutOfRange {
-                edge: u64::from(edge.0),
-                edges: self.edges.len() as u64,
-            });
-        }
+        let e = self.check_edge(edge)?;
         if e < self.built_edges {
             let a = self.edge_arc[e] as usize;
             Ok((
@@ -303,8 +287,16 @@ impl<C: Capacity> Graph<C> {
                 self.core.rcap[self.csr.sister[a] as usize],
             ))
         } else {
-            Ok((self.edges[e].cap, self.edges[e].rev))
+            Ok(self.original[e])
         }
+    }
+
+    /// An edge's capacities as last set.
+    ///
+    /// # Errors
+    /// [`Error::EdgeOutOfRange`].
+    pub fn edge_capacities(&self, edge: EdgeId) -> Result<(C, C)> {
+        Ok(self.original[self.check_edge(edge)?])
     }
 
     /// An edge's endpoints `(u, v)`.
@@ -312,14 +304,27 @@ impl<C: Capacity> Graph<C> {
     /// # Errors
     /// [`Error::EdgeOutOfRange`].
     pub fn edge_endpoints(&self, edge: EdgeId) -> Result<(NodeId, NodeId)> {
-        let rec = self
-            .edges
-            .get(edge.0 as usize)
-            .ok_or(Error::EdgeOutOfRange {
+        let e = self.check_edge(edge)?;
+        if e < self.built_edges {
+            let a = self.edge_arc[e] as usize;
+            let s = self.csr.sister[a] as usize;
+            Ok((NodeId(self.csr.head[s]), NodeId(self.csr.head[a])))
+        } else {
+            let (u, v) = self.pending[e - self.built_edges];
+            Ok((NodeId(u), NodeId(v)))
+        }
+    }
+
+    fn check_edge(&self, edge: EdgeId) -> Result<usize> {
+        let e = edge.0 as usize;
+        if e < self.original.len() {
+            Ok(e)
+        } else {
+            Err(Error::EdgeOutOfRange {
                 edge: u64::from(edge.0),
-                edges: self.edges.len() as u64,
-            })?;
-        Ok((NodeId(rec.u), NodeId(rec.v)))
+                edges: self.original.len() as u64,
+            })
+        }
     }
 
     /// Bytes of heap memory the graph holds now.
@@ -328,8 +333,8 @@ impl<C: Capacity> Graph<C> {
         self.core.heap_bytes()
             + (self.csr.first.capacity() + self.csr.head.capacity() + self.csr.sister.capacity())
                 * 4
-            + self.terminals.capacity() * 2 * std::mem::size_of::<C>()
-            + self.edges.capacity() * std::mem::size_of::<EdgeRecord<C>>()
+            + (self.terminals.capacity() + self.original.capacity()) * 2 * std::mem::size_of::<C>()
+            + self.pending.capacity() * 8
             + self.edge_arc.capacity() * 4
     }
 }
@@ -356,7 +361,7 @@ impl<C: Capacity> MaxFlow<C> for Graph<C> {
 
     fn terminal_residuals(&self, node: NodeId) -> Result<(C, C)> {
         let i = self.check_node(node)?;
-        Ok(super::split_residual(self.core.tr[i as usize]))
+        Ok(super::split_residual(self.core.tr(i)))
     }
 
     fn maxflow(&mut self) -> Result<C::Flow> {

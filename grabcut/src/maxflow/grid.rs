@@ -276,29 +276,13 @@ impl<C: Capacity> GridGraph<C> {
         cap: C,
         rev_cap: C,
     ) -> Result<()> {
-        let dirs = self.connectivity.directions();
-        let (x, y, z) = self.coords(node)?;
-        let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
-            direction: dir,
-            neighbours: dirs.len(),
-        })?;
-        let [w, h, d] = self.dims;
-        let (nx, ny, nz) = (i64::from(x) + dx, i64::from(y) + dy, i64::from(z) + dz);
-        if nx < 0 || ny < 0 || nz < 0 || nx >= w.into() || ny >= h.into() || nz >= d.into() {
-            return Err(Error::OutsideGrid {
-                node: node.0.into(),
-                direction: dir,
-            });
-        }
+        let a = self.arc_of(node, dir)?;
         check_capacity(cap, "a grid edge")?;
         check_capacity(rev_cap, "a grid edge")?;
         cap.checked_add(rev_cap).ok_or(Error::Overflow {
             what: "an edge's two capacities",
             ty: std::any::type_name::<C>(),
         })?;
-        let p = self.padded_index(x, y, z);
-        let k = dirs.len() as u32;
-        let a = p * k + dir as u32;
         let s = with_topo!(self, t => t.sister(a));
         if self.core.solves == 0 {
             self.core.rcap[a as usize] = cap;
@@ -322,15 +306,30 @@ impl<C: Capacity> GridGraph<C> {
     /// # Errors
     /// As [`GridGraph::set_neighbor_capacities`].
     pub fn neighbor_residuals(&self, node: NodeId, dir: usize) -> Result<(C, C)> {
+        let a = self.arc_of(node, dir)?;
+        let s = with_topo!(self, t => t.sister(a));
+        Ok((self.core.rcap[a as usize], self.core.rcap[s as usize]))
+    }
+
+    /// The capacities `(towards, back)` of the edge from `node` in direction `dir`,
+    /// as last set.
+    ///
+    /// # Errors
+    /// As [`GridGraph::set_neighbor_capacities`].
+    pub fn neighbor_capacities(&self, node: NodeId, dir: usize) -> Result<(C, C)> {
+        let a = self.arc_of(node, dir)?;
+        let s = with_topo!(self, t => t.sister(a));
+        Ok((self.original[a as usize], self.original[s as usize]))
+    }
+
+    /// The arc from `node` in direction `dir`, checked.
+    fn arc_of(&self, node: NodeId, dir: usize) -> Result<u32> {
         let dirs = self.connectivity.directions();
-        if dir >= dirs.len() {
-            return Err(Error::NoSuchDirection {
-                direction: dir,
-                neighbours: dirs.len(),
-            });
-        }
         let (x, y, z) = self.coords(node)?;
-        let (dx, dy, dz) = dirs[dir];
+        let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
+            direction: dir,
+            neighbours: dirs.len(),
+        })?;
         let [w, h, d] = self.dims;
         let (nx, ny, nz) = (i64::from(x) + dx, i64::from(y) + dy, i64::from(z) + dz);
         if nx < 0 || ny < 0 || nz < 0 || nx >= w.into() || ny >= h.into() || nz >= d.into() {
@@ -339,9 +338,7 @@ impl<C: Capacity> GridGraph<C> {
                 direction: dir,
             });
         }
-        let a = self.padded_index(x, y, z) * dirs.len() as u32 + dir as u32;
-        let s = with_topo!(self, t => t.sister(a));
-        Ok((self.core.rcap[a as usize], self.core.rcap[s as usize]))
+        Ok(self.padded_index(x, y, z) * dirs.len() as u32 + dir as u32)
     }
 
     /// Bytes of heap memory the graph holds.
@@ -373,7 +370,7 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
     }
 
     fn terminal_residuals(&self, node: NodeId) -> Result<(C, C)> {
-        Ok(split_residual(self.core.tr[self.padded_of(node)? as usize]))
+        Ok(split_residual(self.core.tr(self.padded_of(node)?)))
     }
 
     fn maxflow(&mut self) -> Result<C::Flow> {

@@ -1,0 +1,208 @@
+//! Max-flow: build and solve, fresh and reused, for the graph families of
+//! `../shared/peers/maxflow/gen_graphs.py`, generated here from a seed (smaller,
+//! so a run stays short): a GrabCut-like 8-connected image graph, random 4- and
+//! 8-connected grids, and a 6-connected volume. Each on the general graph (`bk`)
+//! and the implicit grid (`grid`).
+
+use std::hint::black_box;
+
+use boxgrasp_benches::XorShift;
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use grabcut::maxflow::{Graph, GridConnectivity, GridGraph, MaxFlow, NodeId};
+
+/// A grid problem: extents, terminal capacities, and edges `(u, dir, cap, rev)`.
+struct Problem {
+    dims: (u32, u32, u32),
+    conn: GridConnectivity,
+    terminals: Vec<(i32, i32)>,
+    edges: Vec<(u32, usize, u32, i32, i32)>,
+}
+
+fn problem(dims: (u32, u32, u32), conn: GridConnectivity, seed: u64, smooth: bool) -> Problem {
+    let (w, h, d) = dims;
+    let mut rng = XorShift::new(seed);
+    let n = (w * h * d) as usize;
+    let mut r = move |m: u64| (rng.next_u64() % m) as i32;
+    // GrabCut-like: a blob of "foreground" in the middle, noisy t-links, strong
+    // n-links except across the blob's border. Random: excess in -100..=100.
+    let terminals = (0..n)
+        .map(|i| {
+            let (x, y) = (
+                (i as u32 % w) as f64 / w as f64 - 0.5,
+                ((i as u32 / w) % h) as f64 / h as f64 - 0.5,
+            );
+            if smooth {
+                let inside = x * x + y * y < 0.09;
+                let e = if inside { 60 } else { -60 } + r(81) - 40;
+                if e > 0 { (e, 0) } else { (0, -e) }
+            } else {
+                let e = r(201) - 100;
+                if e > 0 { (e, 0) } else { (0, -e) }
+            }
+        })
+        .collect();
+    let mut edges = Vec::new();
+    let dirs = conn.directions();
+    for z in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                let u = x + w * (y + h * z);
+                for (dir, &(dx, dy, dz)) in dirs.iter().enumerate().step_by(2) {
+                    let (nx, ny, nz) = (x as i64 + dx, y as i64 + dy, z as i64 + dz);
+                    if nx < 0
+                        || ny < 0
+                        || nz < 0
+                        || nx >= w as i64
+                        || ny >= h as i64
+                        || nz >= d as i64
+                    {
+                        continue;
+                    }
+                    let v = nx as u32 + w * (ny as u32 + h * nz as u32);
+                    let (c, rc) = if smooth {
+                        let c = 20 + r(30);
+                        (c, c)
+                    } else {
+                        (1 + r(50), 1 + r(50))
+                    };
+                    edges.push((u, dir, v, c, rc));
+                }
+            }
+        }
+    }
+    Problem {
+        dims,
+        conn,
+        terminals,
+        edges,
+    }
+}
+
+fn build_graph(p: &Problem) -> Graph<i32> {
+    let mut g = Graph::with_capacity(p.terminals.len(), p.edges.len());
+    g.try_add_nodes(p.terminals.len()).expect("fits");
+    for (i, &(s, t)) in p.terminals.iter().enumerate() {
+        g.set_terminal_capacities(NodeId::new(i as u32), s, t)
+            .expect("valid");
+    }
+    for &(u, _, v, c, rc) in &p.edges {
+        g.add_edge(NodeId::new(u), NodeId::new(v), c, rc)
+            .expect("valid");
+    }
+    g.prepare();
+    g
+}
+
+fn build_grid(p: &Problem) -> GridGraph<i32> {
+    let (w, h, d) = p.dims;
+    let mut g = if p.conn == GridConnectivity::Six {
+        GridGraph::new_3d(w, h, d)
+    } else {
+        GridGraph::new_2d(w, h, p.conn)
+    }
+    .expect("valid grid");
+    for (i, &(s, t)) in p.terminals.iter().enumerate() {
+        g.set_terminal_capacities(NodeId::new(i as u32), s, t)
+            .expect("valid");
+    }
+    for &(u, dir, _, c, rc) in &p.edges {
+        g.set_neighbor_capacities(NodeId::new(u), dir, c, rc)
+            .expect("valid");
+    }
+    g
+}
+
+/// New terminal capacities for about two thirds of the nodes, as a GrabCut
+/// iteration changes them.
+fn changes(p: &Problem, seed: u64) -> Vec<(u32, i32, i32)> {
+    let mut rng = XorShift::new(seed);
+    (0..p.terminals.len() as u32)
+        .filter_map(|i| {
+            let x = rng.next_u64();
+            (x % 3 != 0).then(|| {
+                let (s, t) = p.terminals[i as usize];
+                let jitter = (x >> 8) as i32 % 21 - 10;
+                ((i), (s + jitter).max(0), (t - jitter).max(0))
+            })
+        })
+        .collect()
+}
+
+fn bench_family<G: MaxFlow<i32> + Clone>(
+    c: &mut Criterion,
+    name: &str,
+    p: &Problem,
+    build: impl Fn(&Problem) -> G,
+) {
+    let mut group = c.benchmark_group(format!("maxflow/{name}"));
+    group.sample_size(10);
+    group.bench_function("build", |b| b.iter(|| black_box(build(p))));
+    let built = build(p);
+    group.bench_function("solve", |b| {
+        b.iter_batched(
+            || built.clone(),
+            |mut g| black_box(g.maxflow().expect("no overflow")),
+            BatchSize::LargeInput,
+        )
+    });
+    let mut solved = built.clone();
+    solved.maxflow().expect("no overflow");
+    let delta = changes(p, 99);
+    let apply = |g: &mut G| {
+        for &(i, s, t) in &delta {
+            g.set_terminal_capacities(NodeId::new(i), s, t)
+                .expect("valid");
+        }
+    };
+    group.bench_function("resolve_reuse", |b| {
+        b.iter_batched(
+            || {
+                let mut g = solved.clone();
+                apply(&mut g);
+                g
+            },
+            |mut g| black_box(g.maxflow().expect("no overflow")),
+            BatchSize::LargeInput,
+        )
+    });
+    group.bench_function("resolve_fresh_trees", |b| {
+        b.iter_batched(
+            || {
+                let mut g = solved.clone();
+                apply(&mut g);
+                g
+            },
+            |mut g| black_box(g.maxflow_fresh().expect("no overflow")),
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+fn maxflow(c: &mut Criterion) {
+    let families = [
+        (
+            "grabcut8_512",
+            problem((512, 512, 1), GridConnectivity::Eight, 1, true),
+        ),
+        (
+            "grid4_512",
+            problem((512, 512, 1), GridConnectivity::Four, 2, false),
+        ),
+        (
+            "grid8_512",
+            problem((512, 512, 1), GridConnectivity::Eight, 3, false),
+        ),
+        (
+            "vol6_64",
+            problem((64, 64, 64), GridConnectivity::Six, 4, false),
+        ),
+    ];
+    for (name, p) in &families {
+        bench_family(c, &format!("{name}/bk"), p, build_graph);
+        bench_family(c, &format!("{name}/grid"), p, build_grid);
+    }
+}
+
+criterion_group!(benches, maxflow);
+criterion_main!(benches);
