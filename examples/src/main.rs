@@ -29,12 +29,15 @@ enum Command {
     Threshold(cmd::threshold::Args),
     /// Solve a DIMACS max-flow file and print the flow and timings.
     Maxflow(cmd::maxflow::Args),
+    /// Segment the object in a box with GrabCut (colour, or colour + depth).
+    Segment(cmd::segment::Args),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Threshold(args) => cmd::threshold::run(&args),
         Command::Maxflow(args) => cmd::maxflow::run(&args),
+        Command::Segment(args) => cmd::segment::run(&args),
     }
 }
 

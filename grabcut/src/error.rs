@@ -85,6 +85,64 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// A box with no area.
+    #[error("empty box: {width}x{height} pixels")]
+    EmptyBox {
+        /// Width given.
+        width: u32,
+        /// Height given.
+        height: u32,
+    },
+    /// A box with no pixel inside the image.
+    #[error("box at ({x}, {y}) has no pixel inside the {image_width}x{image_height} image")]
+    BoxOutsideImage {
+        /// Left column given.
+        x: u32,
+        /// Top row given.
+        y: u32,
+        /// Image width.
+        image_width: u32,
+        /// Image height.
+        image_height: u32,
+    },
+    /// No background pixel to learn a background model from (the box covers the
+    /// whole image, or the mask has none).
+    #[error("no background pixel: the box covers the whole image or the mask has no background")]
+    NoBackground,
+    /// No foreground pixel to learn a foreground model from.
+    #[error("no foreground pixel in the initial labels")]
+    NoForeground,
+    /// Two images that must have the same size do not.
+    #[error("{what} is {}x{}, the colour image {}x{}", found.0, found.1, expected.0, expected.1)]
+    DimensionMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The colour image's size.
+        expected: (u32, u32),
+        /// The input's size.
+        found: (u32, u32),
+    },
+    /// A label mask value that is not 0, 1, 2 or 3.
+    #[error("label mask value {value} at ({x}, {y}) is not 0, 1, 2 or 3")]
+    InvalidLabel {
+        /// Column.
+        x: u32,
+        /// Row.
+        y: u32,
+        /// The value.
+        value: u8,
+    },
+    /// A depth image without a single reading (every pixel 0).
+    #[error("the depth image has no valid reading (every pixel is 0)")]
+    NoValidDepth,
+    /// A parameter out of its range.
+    #[error("invalid parameter {name}: {value}")]
+    InvalidParameter {
+        /// Which parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// A malformed DIMACS max-flow file.
     #[error("DIMACS line {line}: {message}")]
     Dimacs {

@@ -1,4 +1,5 @@
 //! One module per subcommand.
 
 pub(crate) mod maxflow;
+pub(crate) mod segment;
 pub(crate) mod threshold;

@@ -157,6 +157,22 @@ impl<C: Capacity> Core<C> {
         }
     }
 
+    /// Whether a node whose terminal residual became `tr` needs its tree repaired
+    /// (BK 3.04's rule for `mark_node`, a little finer). BK keeps the invariant
+    /// that a tree node has `tr != 0` exactly when its parent is the terminal:
+    /// orphan adoption never looks at `tr`. So a node needs no repair only if
+    /// that still holds and its side is unchanged: `tr = 0` with a node (or no)
+    /// parent, or `tr` of its tree's sign with the terminal as parent. Since the
+    /// last solve left no path between the trees, such a node opens none.
+    #[inline]
+    fn terminal_change_matters(&self, i: u32, tr: C) -> bool {
+        let n = &self.nodes[i as usize];
+        if tr == C::ZERO {
+            return n.parent == TERMINAL;
+        }
+        n.parent != TERMINAL || (tr < C::ZERO) != (n.flags & IS_SINK != 0)
+    }
+
     /// Adds source and sink capacity to a node's terminal links (either may be
     /// negative when changing a solved graph), folding the common part into the
     /// flow as BK's `add_tweights` does: a node's cut cost is
@@ -180,7 +196,9 @@ impl<C: Capacity> Core<C> {
             ty: std::any::type_name::<C>(),
         })?;
         self.nodes[i as usize].tr = new_tr;
-        self.mark(i);
+        if self.terminal_change_matters(i, new_tr) {
+            self.mark(i);
+        }
         Ok(())
     }
 

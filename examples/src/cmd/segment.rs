@@ -1,0 +1,79 @@
+//! `grasp segment`: GrabCut from a box, optionally with depth.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use grabcut::{Depth, GrabCutParams, Init, grabcut};
+use serde_json::json;
+
+use crate::cli_error::CliError;
+use crate::io;
+
+/// Arguments of `grasp segment`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Colour image (PNG or JPEG).
+    #[arg(long)]
+    image: PathBuf,
+    /// The operator's box: X,Y,W,H in pixels (top-left corner, width, height).
+    #[arg(long = "box", value_name = "X,Y,W,H", value_parser = io::parse_box)]
+    rect: io::BoxArg,
+    /// Iterations at most (each: cut, assignment, refit; fewer if the energy stops
+    /// falling).
+    #[arg(long, default_value_t = 5)]
+    iters: usize,
+    /// Registered depth image: 16-bit single-channel PNG, 0 = no reading.
+    #[arg(long)]
+    depth: Option<PathBuf>,
+    /// Metres per depth unit (0.001 for millimetres).
+    #[arg(long, default_value_t = 0.001)]
+    depth_scale: f64,
+    /// Skip the bilateral filter (d = 9, sigma_color = sigma_space = 75).
+    #[arg(long)]
+    no_filter: bool,
+    /// Seed of the k-means initialisation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// OpenCV's region term (mixture t-links, assignment without weights) instead
+    /// of the paper's.
+    #[arg(long)]
+    opencv_data_term: bool,
+    /// Output mask: 8-bit PNG, 255 object, 0 background.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Prints `{"iterations", "energy", "foreground_pixels", "seconds"}`.
+pub(crate) fn run(args: &Args) -> Result<(), CliError> {
+    let t0 = Instant::now();
+    let rgb = io::read_rgb(&args.image)?;
+    let depth = args.depth.as_deref().map(io::read_depth16).transpose()?;
+    if !(args.depth_scale.is_finite() && args.depth_scale > 0.0) {
+        return Err(CliError::usage(format!("--depth-scale must be a positive number, got {}", args.depth_scale)));
+    }
+    let input = if args.no_filter {
+        rgb
+    } else {
+        grabcut::bilateral_filter(&rgb, 9, 75.0, 75.0).map_err(|e| CliError::failure(e.to_string()))?
+    };
+    let mut params = GrabCutParams::default().with_max_iterations(args.iters);
+    params.seed = args.seed;
+    if args.opencv_data_term {
+        params.data_term = grabcut::DataTerm::Mixture;
+    }
+    let depth_arg = depth.as_ref().map(|d| Depth { image: d, scale: args.depth_scale });
+    let seg = grabcut(&input, depth_arg, Init::Rect(args.rect.0), &params).map_err(|e| CliError::usage(e.to_string()))?;
+    io::write_gray_png(&args.out, &seg.mask())?;
+    println!(
+        "{}",
+        json!({
+            "iterations": seg.iterations(),
+            "energy": seg.energies().last(),
+            "energies": seg.energies(),
+            "converged": seg.converged(),
+            "foreground_pixels": seg.foreground_pixels(),
+            "seconds": t0.elapsed().as_secs_f64(),
+        })
+    );
+    Ok(())
+}

@@ -1,0 +1,159 @@
+//! The bilateral filter the paper applies before segmenting, as OpenCV's
+//! `bilateralFilter` for 8-bit colour images.
+//!
+//! OpenCV's choices, reproduced here (see `../shared/peers/vision/check_anchors.py`):
+//! the window is a *disk* of radius `d / 2` (or `round(1.5 sigma_space)` when
+//! `d <= 0`), not a square; the range kernel uses the **L1** colour distance
+//! `|dR| + |dG| + |dB|`, i.e. weight `exp(-L1^2 / (2 sigma_color^2))`; the space
+//! kernel `exp(-r^2 / (2 sigma_space^2))`; borders are mirrored without repeating
+//! the edge pixel (OpenCV's BORDER_REFLECT_101); the result is rounded half to even.
+
+use std::ops::Deref;
+
+use image::{ImageBuffer, Rgb, RgbImage};
+
+use crate::error::{Error, Result};
+
+/// Bilateral filter of an RGB image (OpenCV's `bilateralFilter(src, d,
+/// sigma_color, sigma_space)`), parallel over rows with the `rayon` feature (the
+/// output does not depend on the thread count).
+///
+/// ```
+/// use image::{Rgb, RgbImage};
+/// let img = RgbImage::from_fn(16, 16, |x, _| if x < 8 { Rgb([10, 10, 10]) } else { Rgb([200, 200, 200]) });
+/// let out = grabcut::bilateral_filter(&img, 9, 75.0, 75.0)?;
+/// // The edge survives: a bilateral filter smooths within regions, not across.
+/// assert!(out.get_pixel(6, 8)[0] < 40 && out.get_pixel(9, 8)[0] > 170);
+/// # Ok::<(), grabcut::Error>(())
+/// ```
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a non-finite sigma or a window radius above
+/// 64.
+pub fn bilateral_filter<C>(image: &ImageBuffer<Rgb<u8>, C>, d: i32, sigma_color: f64, sigma_space: f64) -> Result<RgbImage>
+where
+    C: Deref<Target = [u8]>,
+{
+    if !sigma_color.is_finite() {
+        return Err(Error::InvalidParameter { name: "sigma_color", value: sigma_color });
+    }
+    if !sigma_space.is_finite() {
+        return Err(Error::InvalidParameter { name: "sigma_space", value: sigma_space });
+    }
+    let sigma_color = if sigma_color <= 0.0 { 1.0 } else { sigma_color };
+    let sigma_space = if sigma_space <= 0.0 { 1.0 } else { sigma_space };
+    let radius = if d <= 0 { (sigma_space * 1.5).round() as i64 } else { i64::from(d / 2) }.max(1);
+    if radius > 64 {
+        return Err(Error::InvalidParameter { name: "filter radius", value: radius as f64 });
+    }
+    let (w, h) = image.dimensions();
+    let (wi, hi) = (i64::from(w), i64::from(h));
+    let mut out = RgbImage::new(w, h);
+    if w == 0 || h == 0 {
+        return Ok(out);
+    }
+    let color_lut: Vec<f32> = (0..256 * 3)
+        .map(|i| (-0.5 * (i * i) as f64 / (sigma_color * sigma_color)).exp() as f32)
+        .collect();
+    let mut window: Vec<(i64, i64, f32)> = Vec::new();
+    for dy in -radius..=radius {
+        for dx in -radius..=radius {
+            let r2 = (dx * dx + dy * dy) as f64;
+            if r2.sqrt() > radius as f64 {
+                continue;
+            }
+            window.push((dx, dy, (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32));
+        }
+    }
+    // BORDER_REFLECT_101: -1 -> 1, n -> n - 2 (a 1-pixel axis maps to 0).
+    let reflect = |v: i64, n: i64| -> usize {
+        if n == 1 {
+            return 0;
+        }
+        let period = 2 * (n - 1);
+        let m = v.rem_euclid(period);
+        (if m >= n { period - m } else { m }) as usize
+    };
+    let src = &image.as_raw()[..3 * w as usize * h as usize];
+    let row = |y: usize, dst: &mut [u8]| {
+        let y = y as i64;
+        for x in 0..wi {
+            let c = 3 * (y * wi + x) as usize;
+            let (r0, g0, b0) = (i32::from(src[c]), i32::from(src[c + 1]), i32::from(src[c + 2]));
+            let (mut sr, mut sg, mut sb, mut sw) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+            let interior = x >= radius && y >= radius && x + radius < wi && y + radius < hi;
+            for &(dx, dy, ws) in &window {
+                let j = if interior {
+                    3 * ((y + dy) * wi + x + dx) as usize
+                } else {
+                    3 * (reflect(y + dy, hi) * w as usize + reflect(x + dx, wi))
+                };
+                let (r, g, b) = (i32::from(src[j]), i32::from(src[j + 1]), i32::from(src[j + 2]));
+                let l1 = ((r - r0).abs() + (g - g0).abs() + (b - b0).abs()) as usize;
+                let wt = ws * color_lut[l1];
+                sr += wt * r as f32;
+                sg += wt * g as f32;
+                sb += wt * b as f32;
+                sw += wt;
+            }
+            let o = 3 * x as usize;
+            dst[o] = (sr / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+            dst[o + 1] = (sg / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+            dst[o + 2] = (sb / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+        }
+    };
+    let stride = 3 * w as usize;
+    #[cfg(feature = "rayon")]
+    {
+        use rayon::prelude::*;
+        out.par_chunks_mut(stride).enumerate().for_each(|(y, d)| row(y, d));
+    }
+    #[cfg(not(feature = "rayon"))]
+    out.chunks_mut(stride).enumerate().for_each(|(y, d)| row(y, d));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constant_image_is_unchanged_and_tiny_images_work() {
+        let img = RgbImage::from_pixel(5, 3, Rgb([7, 8, 9]));
+        assert_eq!(bilateral_filter(&img, 9, 75.0, 75.0).unwrap(), img);
+        let one = RgbImage::from_pixel(1, 1, Rgb([1, 2, 3]));
+        assert_eq!(bilateral_filter(&one, 5, 10.0, 10.0).unwrap(), one);
+        let line = RgbImage::from_fn(1, 7, |_, y| Rgb([y as u8 * 30, 0, 0]));
+        assert_eq!(bilateral_filter(&line, 3, 1.0, 1.0).unwrap().dimensions(), (1, 7));
+        assert!(bilateral_filter(&img, 9, f64::NAN, 1.0).is_err());
+        assert!(bilateral_filter(&img, 1000, 1.0, 1.0).is_err());
+    }
+
+    #[test]
+    fn matches_a_direct_evaluation() {
+        let img = RgbImage::from_fn(9, 7, |x, y| Rgb([(x * 29 + y * 7) as u8, (x * y * 5) as u8, (200 - x * 11) as u8]));
+        let out = bilateral_filter(&img, 5, 30.0, 2.0).unwrap();
+        // Pixel (4, 3) is interior for radius 2.
+        let (x0, y0) = (4i64, 3i64);
+        let p0 = img.get_pixel(4, 3);
+        let (mut s, mut sw) = ([0.0f64; 3], 0.0f64);
+        for dy in -2i64..=2 {
+            for dx in -2i64..=2 {
+                if ((dx * dx + dy * dy) as f64).sqrt() > 2.0 {
+                    continue;
+                }
+                let q = img.get_pixel((x0 + dx) as u32, (y0 + dy) as u32);
+                let l1: i32 = (0..3).map(|c| (i32::from(q[c]) - i32::from(p0[c])).abs()).sum();
+                let wt = (-((dx * dx + dy * dy) as f64) / 8.0).exp() * (-(f64::from(l1 * l1)) / 1800.0).exp();
+                for c in 0..3 {
+                    s[c] += wt * f64::from(q[c]);
+                }
+                sw += wt;
+            }
+        }
+        for c in 0..3 {
+            let expect = (s[c] / sw).round();
+            assert!((f64::from(out.get_pixel(4, 3)[c]) - expect).abs() <= 1.0);
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! k-means for low-dimensional features (colour, colour + depth), seeded by
+//! k-means++ (Arthur & Vassilvitskii 2007) from a caller's seed.
+//!
+//! A missing depth (NaN) is left out of a point's distances and out of the
+//! centres' depth means, so colour-only pixels still cluster by colour.
+
+use crate::feature::{Feature, dist2, has_depth};
+use crate::parallel::{for_chunks_mut, map_chunks};
+use crate::rng::SplitMix64;
+
+/// k-means options.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct KMeansParams {
+    /// Number of clusters (at most the number of points is used).
+    pub k: usize,
+    /// Lloyd iterations at most.
+    pub max_iterations: usize,
+    /// Stop when no centre moves more than this (feature units).
+    pub tolerance: f64,
+    /// Seed of the k-means++ draws.
+    pub seed: u64,
+}
+
+impl Default for KMeansParams {
+    /// OpenCV's choice for GrabCut: 5 clusters, 10 iterations.
+    fn default() -> Self {
+        Self { k: 5, max_iterations: 10, tolerance: 1e-3, seed: 0 }
+    }
+}
+
+/// Clusters `points` (`[r, g, b, d]`, `d` NaN where there is no depth); returns
+/// each point's cluster in `0..k'`, where `k'` is at most `params.k` (and 255),
+/// and at most the number of distinct points. No cluster is empty. The same
+/// points and seed give the same clusters. An empty input gives an empty result.
+///
+/// ```
+/// use grabcut::kmeans::{kmeans, KMeansParams};
+/// let pts = [[0.0, 0.0, 0.0, f32::NAN], [1.0, 0.0, 0.0, f32::NAN], [90.0, 90.0, 90.0, f32::NAN]];
+/// let mut p = KMeansParams::default();
+/// p.k = 2;
+/// let l = kmeans(&pts, &p);
+/// assert_eq!(l[0], l[1]);
+/// assert_ne!(l[0], l[2]);
+/// ```
+#[must_use]
+pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
+    let n = points.len();
+    if n == 0 || params.k == 0 {
+        return vec![0; n];
+    }
+    let k = params.k.min(n).min(255);
+    let mut rng = SplitMix64::new(params.seed);
+    // k-means++: first centre uniform, then each new one with probability
+    // proportional to the squared distance to the nearest chosen centre.
+    let mut centres: Vec<Feature> = vec![points[(rng.next_u64() % n as u64) as usize]];
+    let mut nearest: Vec<f64> = points.iter().map(|p| dist2(p, &centres[0])).collect();
+    while centres.len() < k {
+        let total: f64 = nearest.iter().sum();
+        if total <= 0.0 {
+            break; // every point coincides with a centre: fewer distinct points than k
+        }
+        let mut r = rng.next_f64() * total;
+        let mut pick = n - 1;
+        for (i, &d) in nearest.iter().enumerate() {
+            if r < d {
+                pick = i;
+                break;
+            }
+            r -= d;
+        }
+        let c = points[pick];
+        for_chunks_mut(&mut nearest, |start, out| {
+            for (best, p) in out.iter_mut().zip(&points[start..]) {
+                let d = dist2(p, &c);
+                if d < *best {
+                    *best = d;
+                }
+            }
+        });
+        centres.push(c);
+    }
+    let mut labels = vec![0u8; n];
+    let assign = |labels: &mut [u8], centres: &[Feature]| {
+        for_chunks_mut(labels, |start, out| {
+            for (l, p) in out.iter_mut().zip(&points[start..]) {
+                *l = nearest_centre(p, centres);
+            }
+        });
+    };
+    for _ in 0..params.max_iterations.max(1) {
+        assign(&mut labels, &centres);
+        let moved = update_centres(points, &labels, &mut centres);
+        if moved <= params.tolerance {
+            break;
+        }
+    }
+    // Final assignment, then drop empty clusters (relabelled densely).
+    assign(&mut labels, &centres);
+    let mut count = vec![0usize; centres.len()];
+    for &l in &labels {
+        count[l as usize] += 1;
+    }
+    let mut remap = vec![0u8; centres.len()];
+    let mut next = 0u8;
+    for (c, r) in count.iter().zip(remap.iter_mut()) {
+        *r = next;
+        if *c > 0 {
+            next += 1;
+        }
+    }
+    labels.iter_mut().for_each(|l| *l = remap[*l as usize]);
+    labels
+}
+
+fn nearest_centre(p: &Feature, centres: &[Feature]) -> u8 {
+    let mut best = (f64::INFINITY, 0u8);
+    for (j, c) in centres.iter().enumerate() {
+        let d = dist2(p, c);
+        if d < best.0 {
+            best = (d, j as u8);
+        }
+    }
+    best.1
+}
+
+/// Moves each centre to the mean of its points (depth mean over points with a
+/// depth); returns the largest move. Empty clusters keep their centre.
+fn update_centres(points: &[Feature], labels: &[u8], centres: &mut [Feature]) -> f64 {
+    let k = centres.len();
+    // Partial sums per chunk, added in chunk order: the same with any thread count.
+    let parts = map_chunks(points.len(), |a, b| {
+        let mut sum = vec![[0.0f64; 4]; k];
+        let mut n = vec![0usize; k];
+        let mut nd = vec![0usize; k];
+        for (p, &l) in points[a..b].iter().zip(&labels[a..b]) {
+            let j = l as usize;
+            for c in 0..3 {
+                sum[j][c] += f64::from(p[c]);
+            }
+            n[j] += 1;
+            if has_depth(p) {
+                sum[j][3] += f64::from(p[3]);
+                nd[j] += 1;
+            }
+        }
+        (sum, n, nd)
+    });
+    let mut sum = vec![[0.0f64; 4]; k];
+    let mut n = vec![0usize; k];
+    let mut nd = vec![0usize; k];
+    for (ps, pn, pnd) in parts {
+        for j in 0..k {
+            for c in 0..4 {
+                sum[j][c] += ps[j][c];
+            }
+            n[j] += pn[j];
+            nd[j] += pnd[j];
+        }
+    }
+    let mut moved = 0.0f64;
+    for j in 0..k {
+        if n[j] == 0 {
+            continue;
+        }
+        let old = centres[j];
+        for c in 0..3 {
+            centres[j][c] = (sum[j][c] / n[j] as f64) as f32;
+        }
+        centres[j][3] = if nd[j] > 0 { (sum[j][3] / nd[j] as f64) as f32 } else { f32::NAN };
+        moved = moved.max(dist2(&old, &centres[j]).sqrt());
+    }
+    moved
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn separates_two_blobs_and_is_deterministic() {
+        let mut pts = Vec::new();
+        for i in 0..50 {
+            let e = (i % 7) as f32;
+            pts.push([10.0 + e, 10.0, 10.0, f32::NAN]);
+            pts.push([200.0 - e, 190.0, 180.0, f32::NAN]);
+        }
+        let p = KMeansParams { k: 2, ..KMeansParams::default() };
+        let l = kmeans(&pts, &p);
+        assert_eq!(l, kmeans(&pts, &p));
+        for pair in l.chunks(2) {
+            assert_ne!(pair[0], pair[1]);
+        }
+        assert!(l.iter().step_by(2).all(|&x| x == l[0]));
+    }
+
+    #[test]
+    fn fewer_distinct_points_than_k() {
+        let pts = vec![[5.0, 5.0, 5.0, f32::NAN]; 10];
+        let l = kmeans(&pts, &KMeansParams::default());
+        assert!(l.iter().all(|&x| x == 0));
+        assert!(kmeans(&[], &KMeansParams::default()).is_empty());
+    }
+}

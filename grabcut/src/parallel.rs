@@ -1,0 +1,42 @@
+//! Deterministic parallel loops: work is cut into fixed-size chunks (never by
+//! thread count) and per-chunk results are combined in chunk order, so the
+//! output is the same with 1, 2 or any number of threads, and without rayon.
+
+/// Chunk length in pixels.
+pub(crate) const CHUNK: usize = 8192;
+
+/// `f(start, end)` for each chunk of `0..n`, results in chunk order.
+pub(crate) fn map_chunks<R, F>(n: usize, f: F) -> Vec<R>
+where
+    R: Send,
+    F: Fn(usize, usize) -> R + Sync + Send,
+{
+    let chunks = n.div_ceil(CHUNK);
+    let run = |c: usize| f(c * CHUNK, ((c + 1) * CHUNK).min(n));
+    #[cfg(feature = "rayon")]
+    {
+        use rayon::prelude::*;
+        (0..chunks).into_par_iter().map(run).collect()
+    }
+    #[cfg(not(feature = "rayon"))]
+    {
+        (0..chunks).map(run).collect()
+    }
+}
+
+/// `f(start, slice)` over chunks of a mutable slice.
+pub(crate) fn for_chunks_mut<T, F>(data: &mut [T], f: F)
+where
+    T: Send,
+    F: Fn(usize, &mut [T]) + Sync + Send,
+{
+    #[cfg(feature = "rayon")]
+    {
+        use rayon::prelude::*;
+        data.par_chunks_mut(CHUNK).enumerate().for_each(|(c, s)| f(c * CHUNK, s));
+    }
+    #[cfg(not(feature = "rayon"))]
+    {
+        data.chunks_mut(CHUNK).enumerate().for_each(|(c, s)| f(c * CHUNK, s));
+    }
+}

@@ -1,0 +1,938 @@
+//! GrabCut (Rother, Kolmogorov & Blake, SIGGRAPH 2004; the paper's section II.A):
+//! iterated graph cuts with Gaussian-mixture colour (+ depth) models.
+//!
+//! Energy (Eq. 1): `E(alpha, k, theta) = U + V`, with the region term
+//! `U = sum_n D(alpha_n, k_n, theta, z_n)` (Eq. 2-3, see [`crate::gmm`]) and the
+//! boundary term `V = gamma sum_{(m,n) neighbours} [alpha_m != alpha_n]
+//! exp(-beta ||z_m - z_n||^2) / dist(m, n)` (Eq. 4), where
+//! `beta = 1 / (2 <||z_m - z_n||^2>)` over the image's neighbour pairs (Eq. 5).
+//!
+//! Each iteration (after an initial assignment and fit, as OpenCV's first
+//! iteration does before its cut):
+//! 1. t-links from the current models, min-cut on our Boykov-Kolmogorov grid
+//!    solver, re-solved from the previous iteration's flow and trees;
+//! 2. each pixel's component: `argmin_k D` on its side (Eq. 3, `-ln pi` included);
+//! 3. both mixtures refitted from those assignments (Eq. 6).
+//!
+//! Every step minimises E over its own variables, so E never rises. Two guards
+//! keep that true in floating point: a cut (whose capacities are integers, scaled
+//! by [`CAPACITY_SCALE`]) that would raise the exact energy is not taken, and a
+//! component whose (regularised) refit explains its pixels worse than its old
+//! parameters keeps them. The energy of every iteration is reported; iteration
+//! stops when it no longer falls by more than `tolerance` (relative), or at
+//! `max_iterations`.
+//!
+//! Only the unknown pixels' bounding box becomes a graph. Pixels outside it are
+//! hard labels: their n-links to the box are folded into the box pixels'
+//! t-links. That changes no cut: a hard label's t-link (9 gamma) is larger than
+//! the sum of all its n-links (at most gamma (4 + 4/sqrt 2) = 6.83 gamma).
+//!
+//! Departures from OpenCV's `grabCut`, each an option ([`DataTerm`]):
+//! OpenCV assigns components by `argmax_k N_k` (without `pi_k`) and uses the
+//! mixture's `-ln sum_k pi_k N_k` as t-links; with those the energy can rise. The
+//! default follows the paper (Eq. 3's `-ln pi` in the assignment, t-links from
+//! the best component); [`DataTerm::Mixture`] gives OpenCV's choices.
+
+use std::ops::Deref;
+
+use image::{GrayImage, ImageBuffer, Luma, Rgb};
+
+use crate::error::{Error, Result};
+use crate::feature::{Feature, has_depth};
+use crate::gmm::{Gmm, Stats};
+use crate::kmeans::{KMeansParams, kmeans};
+use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, NodeId, Segment};
+use crate::parallel::{for_chunks_mut, map_chunks};
+
+/// Energies are turned into i32 capacities at this many units per energy unit.
+pub const CAPACITY_SCALE: f64 = 1000.0;
+/// Largest t-link difference kept, in energy units (beyond it the pixel's side
+/// is certain anyway).
+const TLINK_CLAMP: f64 = 1000.0;
+
+/// A pixel's label, as OpenCV's mask values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Label {
+    /// Background for sure (never relabelled).
+    Background = 0,
+    /// Foreground for sure (never relabelled).
+    Foreground = 1,
+    /// Probably background (free to change).
+    ProbablyBackground = 2,
+    /// Probably foreground (free to change).
+    ProbablyForeground = 3,
+}
+
+impl Label {
+    /// The label of an OpenCV mask value 0..=3.
+    #[must_use]
+    pub fn from_u8(v: u8) -> Option<Self> {
+        match v {
+            0 => Some(Self::Background),
+            1 => Some(Self::Foreground),
+            2 => Some(Self::ProbablyBackground),
+            3 => Some(Self::ProbablyForeground),
+            _ => None,
+        }
+    }
+
+    /// Whether the label is (probably) foreground.
+    #[must_use]
+    pub fn is_foreground(self) -> bool {
+        (self as u8) & 1 == 1
+    }
+
+    /// Whether GrabCut may change the label.
+    #[must_use]
+    pub fn is_free(self) -> bool {
+        (self as u8) >= 2
+    }
+}
+
+/// A box in pixels: columns `x..x + width`, rows `y..y + height`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Rect {
+    /// Left column.
+    pub x: u32,
+    /// Top row.
+    pub y: u32,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl Rect {
+    /// A box from its top-left corner and size.
+    #[must_use]
+    pub const fn new(x: u32, y: u32, width: u32, height: u32) -> Self {
+        Self { x, y, width, height }
+    }
+
+    /// The box clipped to a `width` x `height` image.
+    ///
+    /// # Errors
+    /// [`Error::EmptyBox`] if the box has no area; [`Error::BoxOutsideImage`] if
+    /// no pixel of it is in the image.
+    pub fn clip(&self, width: u32, height: u32) -> Result<Rect> {
+        if self.width == 0 || self.height == 0 {
+            return Err(Error::EmptyBox { width: self.width, height: self.height });
+        }
+        if self.x >= width || self.y >= height {
+            return Err(Error::BoxOutsideImage { x: self.x, y: self.y, image_width: width, image_height: height });
+        }
+        let x1 = (u64::from(self.x) + u64::from(self.width)).min(u64::from(width)) as u32;
+        let y1 = (u64::from(self.y) + u64::from(self.height)).min(u64::from(height)) as u32;
+        Ok(Rect::new(self.x, self.y, x1 - self.x, y1 - self.y))
+    }
+}
+
+/// How the region term scores a pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum DataTerm {
+    /// The paper: `D = min_k D_k` (Eq. 3, `-ln pi_k` included), and components
+    /// assigned by the same `argmin`. The energy never rises.
+    #[default]
+    BestComponent,
+    /// OpenCV: t-links `-ln sum_k pi_k N_k`, components assigned by
+    /// `argmax_k N_k`. The reported energy (with mixture costs) may rise.
+    Mixture,
+}
+
+/// The pixel neighbourhood of the boundary term and the graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Neighbourhood {
+    /// 4-connected.
+    Four,
+    /// 8-connected, diagonals weighted 1/sqrt(2) (OpenCV's choice).
+    #[default]
+    Eight,
+}
+
+/// GrabCut options; the defaults are OpenCV's where OpenCV has a choice.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct GrabCutParams {
+    /// Gaussian components per mixture (5).
+    pub components: usize,
+    /// Boundary weight gamma (50).
+    pub gamma: f64,
+    /// Iterations at most (10; OpenCV runs exactly the count it is given).
+    pub max_iterations: usize,
+    /// Stop when the energy falls by less than this fraction of itself (1e-4).
+    pub tolerance: f64,
+    /// Neighbourhood (8).
+    pub neighbourhood: Neighbourhood,
+    /// Region term (the paper's).
+    pub data_term: DataTerm,
+    /// Seed of the k-means++ initialisation.
+    pub seed: u64,
+    /// Lloyd iterations of the initial k-means (10, as OpenCV).
+    pub kmeans_iterations: usize,
+    /// Depth feature units per metre (1000: one unit per millimetre, comparable
+    /// to one grey level of colour). Used only with a depth image.
+    pub depth_weight: f64,
+    /// Whether depth differences enter the boundary term too (they do by default).
+    pub depth_in_boundary: bool,
+}
+
+impl Default for GrabCutParams {
+    fn default() -> Self {
+        Self {
+            components: 5,
+            gamma: 50.0,
+            max_iterations: 10,
+            tolerance: 1e-4,
+            neighbourhood: Neighbourhood::Eight,
+            data_term: DataTerm::BestComponent,
+            seed: 0,
+            kmeans_iterations: 10,
+            depth_weight: 1000.0,
+            depth_in_boundary: true,
+        }
+    }
+}
+
+impl GrabCutParams {
+    /// With another iteration limit.
+    #[must_use]
+    pub fn with_max_iterations(mut self, n: usize) -> Self {
+        self.max_iterations = n;
+        self
+    }
+
+    /// With another region term.
+    #[must_use]
+    pub fn with_data_term(mut self, d: DataTerm) -> Self {
+        self.data_term = d;
+        self
+    }
+}
+
+/// A registered depth image: `raw * scale` metres, 0 = no reading.
+#[derive(Debug, Clone, Copy)]
+pub struct Depth<'a, C> {
+    /// The depth image (same size as the colour image).
+    pub image: &'a ImageBuffer<Luma<u16>, C>,
+    /// Metres per unit (0.001 for millimetres).
+    pub scale: f64,
+}
+
+/// How the labels start.
+#[derive(Debug, Clone, Copy)]
+pub enum Init<'a> {
+    /// Outside: background for sure; inside: probably foreground.
+    Rect(Rect),
+    /// OpenCV-style label mask (values 0..=3, see [`Label`]), e.g. a previous
+    /// result with the operator's strokes added.
+    Mask(&'a GrayImage),
+}
+
+/// The result of [`grabcut`].
+#[derive(Debug, Clone)]
+pub struct Segmentation {
+    width: u32,
+    height: u32,
+    labels: Vec<Label>,
+    energies: Vec<f64>,
+    converged: bool,
+    background: Gmm,
+    foreground: Gmm,
+}
+
+impl Segmentation {
+    /// Labels, row-major.
+    #[must_use]
+    pub fn labels(&self) -> &[Label] {
+        &self.labels
+    }
+
+    /// The label mask as OpenCV writes it (values 0..=3): feed it back through
+    /// [`Init::Mask`] to refine.
+    #[must_use]
+    pub fn label_image(&self) -> GrayImage {
+        let data = self.labels.iter().map(|&l| l as u8).collect();
+        GrayImage::from_raw(self.width, self.height, data).expect("one label per pixel")
+    }
+
+    /// The foreground as a 0/255 mask.
+    #[must_use]
+    pub fn mask(&self) -> GrayImage {
+        let data = self.labels.iter().map(|l| if l.is_foreground() { 255 } else { 0 }).collect();
+        GrayImage::from_raw(self.width, self.height, data).expect("one label per pixel")
+    }
+
+    /// The number of foreground pixels.
+    #[must_use]
+    pub fn foreground_pixels(&self) -> usize {
+        self.labels.iter().filter(|l| l.is_foreground()).count()
+    }
+
+    /// The energy after each iteration (after its cut and refit).
+    #[must_use]
+    pub fn energies(&self) -> &[f64] {
+        &self.energies
+    }
+
+    /// The number of iterations run.
+    #[must_use]
+    pub fn iterations(&self) -> usize {
+        self.energies.len()
+    }
+
+    /// Whether iteration stopped because the energy no longer fell (rather than
+    /// at the iteration limit).
+    #[must_use]
+    pub fn converged(&self) -> bool {
+        self.converged
+    }
+
+    /// The background model.
+    #[must_use]
+    pub fn background_model(&self) -> &Gmm {
+        &self.background
+    }
+
+    /// The foreground model.
+    #[must_use]
+    pub fn foreground_model(&self) -> &Gmm {
+        &self.foreground
+    }
+}
+
+/// Segments an image with GrabCut.
+///
+/// ```
+/// use grabcut::{grabcut, GrabCutParams, Init, Rect};
+/// use image::{Rgb, RgbImage};
+/// // A red square on a blue background.
+/// let img = RgbImage::from_fn(40, 30, |x, y| {
+///     if (12..28).contains(&x) && (8..22).contains(&y) { Rgb([220, 30, 30]) } else { Rgb([20, 40, 200]) }
+/// });
+/// let seg = grabcut::<Vec<u8>, Vec<u16>>(&img, None, Init::Rect(Rect::new(8, 4, 26, 22)), &GrabCutParams::default())?;
+/// assert_eq!(seg.foreground_pixels(), 16 * 14);
+/// assert!(seg.energies().windows(2).all(|e| e[1] <= e[0]));
+/// # Ok::<(), grabcut::Error>(())
+/// ```
+///
+/// # Errors
+/// [`Error::EmptyBox`], [`Error::BoxOutsideImage`], [`Error::NoBackground`] (the
+/// box covers the whole image, or the mask has no background pixel),
+/// [`Error::NoForeground`] (no foreground pixel), [`Error::DimensionMismatch`]
+/// (depth or mask of another size), [`Error::InvalidLabel`] (a mask value above
+/// 3), [`Error::NoValidDepth`] (a depth image without any reading),
+/// [`Error::InvalidParameter`] (zero components, a non-finite gamma or depth
+/// weight, an empty image).
+pub fn grabcut<C, D>(
+    image: &ImageBuffer<Rgb<u8>, C>,
+    depth: Option<Depth<'_, D>>,
+    init: Init<'_>,
+    params: &GrabCutParams,
+) -> Result<Segmentation>
+where
+    C: Deref<Target = [u8]>,
+    D: Deref<Target = [u16]>,
+{
+    let (width, height) = image.dimensions();
+    check_params(params, width, height)?;
+    let features = features(image, depth, params)?;
+    let labels = initial_labels(init, width, height)?;
+    let mut state = State::new(width, height, features, labels, params)?;
+    state.run(params)?;
+    Ok(state.finish())
+}
+
+fn check_params(p: &GrabCutParams, width: u32, height: u32) -> Result<()> {
+    let bad = |name: &'static str, value: f64| Err(Error::InvalidParameter { name, value });
+    if width == 0 || height == 0 {
+        return bad("image size", 0.0);
+    }
+    if p.components == 0 || p.components > 16 {
+        return bad("components", p.components as f64);
+    }
+    if !(p.gamma.is_finite() && p.gamma >= 0.0) {
+        return bad("gamma", p.gamma);
+    }
+    if !(p.depth_weight.is_finite() && p.depth_weight >= 0.0) {
+        return bad("depth_weight", p.depth_weight);
+    }
+    if !(p.tolerance.is_finite() && p.tolerance >= 0.0) {
+        return bad("tolerance", p.tolerance);
+    }
+    Ok(())
+}
+
+fn features<C, D>(image: &ImageBuffer<Rgb<u8>, C>, depth: Option<Depth<'_, D>>, p: &GrabCutParams) -> Result<Vec<Feature>>
+where
+    C: Deref<Target = [u8]>,
+    D: Deref<Target = [u16]>,
+{
+    let (w, h) = image.dimensions();
+    let n = w as usize * h as usize;
+    let rgb = &image.as_raw()[..3 * n];
+    let mut f: Vec<Feature> = rgb
+        .chunks_exact(3)
+        .map(|c| [f32::from(c[0]), f32::from(c[1]), f32::from(c[2]), f32::NAN])
+        .collect();
+    if let Some(d) = depth {
+        if d.image.dimensions() != (w, h) {
+            return Err(Error::DimensionMismatch {
+                what: "depth image",
+                expected: (w, h),
+                found: d.image.dimensions(),
+            });
+        }
+        if !(d.scale.is_finite() && d.scale > 0.0) {
+            return Err(Error::InvalidParameter { name: "depth scale", value: d.scale });
+        }
+        let k = d.scale * p.depth_weight;
+        let mut valid = 0usize;
+        for (fi, &raw) in f.iter_mut().zip(&d.image.as_raw()[..n]) {
+            if raw != 0 {
+                fi[3] = (f64::from(raw) * k) as f32;
+                valid += 1;
+            }
+        }
+        if valid == 0 {
+            return Err(Error::NoValidDepth);
+        }
+    }
+    Ok(f)
+}
+
+fn initial_labels(init: Init<'_>, width: u32, height: u32) -> Result<Vec<Label>> {
+    match init {
+        Init::Rect(r) => {
+            let r = r.clip(width, height)?;
+            if r.width == width && r.height == height {
+                return Err(Error::NoBackground);
+            }
+            let mut labels = vec![Label::Background; width as usize * height as usize];
+            for y in r.y..r.y + r.height {
+                let row = y as usize * width as usize;
+                labels[row + r.x as usize..row + (r.x + r.width) as usize].fill(Label::ProbablyForeground);
+            }
+            Ok(labels)
+        }
+        Init::Mask(m) => {
+            if m.dimensions() != (width, height) {
+                return Err(Error::DimensionMismatch { what: "label mask", expected: (width, height), found: m.dimensions() });
+            }
+            m.as_raw()
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    Label::from_u8(v).ok_or(Error::InvalidLabel {
+                        x: (i % width as usize) as u32,
+                        y: (i / width as usize) as u32,
+                        value: v,
+                    })
+                })
+                .collect()
+        }
+    }
+}
+
+/// Neighbour steps `(dx, dy, 1/distance)`: the "forward" half of the
+/// neighbourhood; each unordered pair appears once.
+fn forward_steps(n: Neighbourhood) -> &'static [(i64, i64, f64)] {
+    const S: f64 = std::f64::consts::FRAC_1_SQRT_2;
+    match n {
+        Neighbourhood::Four => &[(1, 0, 1.0), (0, 1, 1.0)],
+        Neighbourhood::Eight => &[(1, 0, 1.0), (0, 1, 1.0), (1, 1, S), (-1, 1, S)],
+    }
+}
+
+/// Grid direction index of a forward step in [`GridConnectivity`]'s order.
+fn grid_dir(dx: i64, dy: i64) -> usize {
+    match (dx, dy) {
+        (1, 0) => 0,
+        (0, 1) => 2,
+        (1, 1) => 4,
+        _ => 7, // (-1, 1)
+    }
+}
+
+/// Squared feature difference for the boundary term.
+#[inline]
+fn pair_dist2(a: &Feature, b: &Feature, use_depth: bool) -> f64 {
+    let mut s = 0.0;
+    for c in 0..3 {
+        let d = f64::from(a[c]) - f64::from(b[c]);
+        s += d * d;
+    }
+    if use_depth && has_depth(a) && has_depth(b) {
+        let d = f64::from(a[3]) - f64::from(b[3]);
+        s += d * d;
+    }
+    s
+}
+
+/// Region costs of both labels, and their best components, for a box pixel.
+#[derive(Debug, Clone, Copy)]
+struct BoxCost {
+    cb: f64,
+    cf: f64,
+    kb: u8,
+    kf: u8,
+}
+
+struct State {
+    boundary_const: f64,
+    width: u32,
+    height: u32,
+    features: Vec<Feature>,
+    labels: Vec<Label>,
+    /// Component of every pixel in its side's mixture.
+    comp: Vec<u8>,
+    /// Boundary weights per forward step, per pixel (0 past the border).
+    weights: Vec<Vec<f64>>,
+    /// The box of free pixels (graph nodes); `None` when nothing is free.
+    bbox: Option<Rect>,
+    /// Folded t-link parts (source, sink) per box pixel, from hard neighbours
+    /// outside the box.
+    folded: Vec<(f64, f64)>,
+    graph: Option<GridGraph<i32>>,
+    bg: Gmm,
+    fg: Gmm,
+    depth_fallback: Option<(f64, f64)>,
+    energies: Vec<f64>,
+    converged: bool,
+    lambda: f64,
+}
+
+impl State {
+    fn new(width: u32, height: u32, features: Vec<Feature>, labels: Vec<Label>, p: &GrabCutParams) -> Result<Self> {
+        let n = features.len();
+        let (n_bg, n_fg) = labels.iter().fold((0usize, 0usize), |(b, f), l| if l.is_foreground() { (b, f + 1) } else { (b + 1, f) });
+        if n_bg == 0 {
+            return Err(Error::NoBackground);
+        }
+        if n_fg == 0 {
+            return Err(Error::NoForeground);
+        }
+        let use_depth = features.iter().any(has_depth);
+        let depth_fallback = use_depth.then(|| {
+            let (mut s, mut ss, mut c) = (0.0f64, 0.0f64, 0.0f64);
+            for f in features.iter().filter(|f| has_depth(f)) {
+                let d = f64::from(f[3]);
+                s += d;
+                ss += d * d;
+                c += 1.0;
+            }
+            let mean = s / c;
+            // Four times the scene's depth variance: "could be anywhere".
+            (mean, (4.0 * (ss / c - mean * mean)).max(1.0))
+        });
+        // Boundary weights (Eq. 4) with beta from the whole image (Eq. 5).
+        let steps = forward_steps(p.neighbourhood);
+        let depth_pairs = use_depth && p.depth_in_boundary;
+        let (w, h) = (width as i64, height as i64);
+        let mut sum = 0.0f64;
+        let mut count = 0u64;
+        let mut d2: Vec<Vec<f64>> = Vec::with_capacity(steps.len());
+        for &(dx, dy, _) in steps {
+            let mut v = vec![f64::NAN; n];
+            for y in 0..h {
+                for x in 0..w {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || nx >= w || ny >= h {
+                        continue;
+                    }
+                    let i = (y * w + x) as usize;
+                    let j = (ny * w + nx) as usize;
+                    let d = pair_dist2(&features[i], &features[j], depth_pairs);
+                    v[i] = d;
+                    sum += d;
+                    count += 1;
+                }
+            }
+            d2.push(v);
+        }
+        let beta = if sum > f64::EPSILON && count > 0 { 1.0 / (2.0 * sum / count as f64) } else { 0.0 };
+        let weights = d2
+            .into_iter()
+            .zip(steps)
+            .map(|(v, &(_, _, inv_dist))| {
+                v.into_iter().map(|d| if d.is_nan() { 0.0 } else { p.gamma * inv_dist * (-beta * d).exp() }).collect()
+            })
+            .collect();
+        let comp = vec![0u8; n];
+        let mut state = Self {
+            boundary_const: 0.0,
+            width,
+            height,
+            features,
+            labels,
+            comp,
+            weights,
+            bbox: None,
+            folded: Vec::new(),
+            graph: None,
+            bg: Gmm::fit(&[], None, None),
+            fg: Gmm::fit(&[], None, None),
+            depth_fallback,
+            energies: Vec::new(),
+            converged: false,
+            lambda: 9.0 * p.gamma,
+        };
+        state.init_models(p);
+        state.build_graph(p)?;
+        Ok(state)
+    }
+
+    fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// k-means per side, then one assignment and fit (OpenCV's first iteration
+    /// before its cut).
+    fn init_models(&mut self, p: &GrabCutParams) {
+        let k = p.components;
+        for fg_side in [false, true] {
+            let idx: Vec<usize> = (0..self.labels.len()).filter(|&i| self.labels[i].is_foreground() == fg_side).collect();
+            let pts: Vec<Feature> = idx.iter().map(|&i| self.features[i]).collect();
+            let km = KMeansParams {
+                k,
+                max_iterations: p.kmeans_iterations,
+                seed: p.seed.wrapping_add(u64::from(fg_side)),
+                ..KMeansParams::default()
+            };
+            let lab = kmeans(&pts, &km);
+            for (&i, &l) in idx.iter().zip(&lab) {
+                self.comp[i] = l;
+            }
+        }
+        let (sb, sf) = self.statistics(k);
+        self.bg = Gmm::fit(&sb, None, self.depth_fallback);
+        self.fg = Gmm::fit(&sf, None, self.depth_fallback);
+        self.assign(p.data_term);
+        let (sb, sf) = self.statistics(k);
+        self.bg = Gmm::fit(&sb, Some(&self.bg), self.depth_fallback);
+        self.fg = Gmm::fit(&sf, Some(&self.fg), self.depth_fallback);
+    }
+
+    /// The component of every pixel outside `b` on its own side.
+    fn assign_outside(&mut self, data_term: DataTerm, b: Rect) {
+        let (features, labels, bg, fg) = (&self.features, &self.labels, &self.bg, &self.fg);
+        let w = self.width as usize;
+        let (x0, y0) = (b.x as usize, b.y as usize);
+        let (x1, y1) = (x0 + b.width as usize, y0 + b.height as usize);
+        for_chunks_mut(&mut self.comp, |start, out| {
+            for (o, i) in out.iter_mut().zip(start..) {
+                let (x, y) = (i % w, i / w);
+                if x >= x0 && x < x1 && y >= y0 && y < y1 {
+                    continue;
+                }
+                let g = if labels[i].is_foreground() { fg } else { bg };
+                *o = match data_term {
+                    DataTerm::BestComponent => g.best(&features[i]).1,
+                    DataTerm::Mixture => g.most_likely(&features[i]),
+                };
+            }
+        });
+    }
+
+    /// Each pixel's component on its own side.
+    fn assign(&mut self, data_term: DataTerm) {
+        let (features, labels, bg, fg) = (&self.features, &self.labels, &self.bg, &self.fg);
+        for_chunks_mut(&mut self.comp, |start, out| {
+            for (o, i) in out.iter_mut().zip(start..) {
+                let g = if labels[i].is_foreground() { fg } else { bg };
+                *o = match data_term {
+                    DataTerm::BestComponent => g.best(&features[i]).1,
+                    DataTerm::Mixture => g.most_likely(&features[i]),
+                };
+            }
+        });
+    }
+
+    /// Sufficient statistics per (side, component), summed chunk by chunk in order.
+    fn statistics(&self, k: usize) -> (Vec<Stats>, Vec<Stats>) {
+        let parts = map_chunks(self.labels.len(), |a, b| {
+            let mut sb = vec![Stats::default(); k];
+            let mut sf = vec![Stats::default(); k];
+            for i in a..b {
+                let s = if self.labels[i].is_foreground() { &mut sf } else { &mut sb };
+                s[usize::from(self.comp[i]).min(k - 1)].add(&self.features[i]);
+            }
+            (sb, sf)
+        });
+        let mut sb = vec![Stats::default(); k];
+        let mut sf = vec![Stats::default(); k];
+        for (pb, pf) in parts {
+            for j in 0..k {
+                sb[j].merge(&pb[j]);
+                sf[j].merge(&pf[j]);
+            }
+        }
+        (sb, sf)
+    }
+
+    /// Boundary term of the current labels: the constant part away from the box
+    /// plus the pairs touching it.
+    fn boundary(&self, p: &GrabCutParams) -> f64 {
+        match self.bbox {
+            Some(b) => self.boundary_const + self.boundary_in_box(p, b),
+            None => self.boundary_energy(p),
+        }
+    }
+
+    /// Boundary energy of the pairs with at least one pixel in `b`.
+    fn boundary_in_box(&self, p: &GrabCutParams, b: Rect) -> f64 {
+        let steps = forward_steps(p.neighbourhood);
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        let (x0, y0) = (i64::from(b.x), i64::from(b.y));
+        let (x1, y1) = (x0 + i64::from(b.width) - 1, y0 + i64::from(b.height) - 1);
+        let inside = |x: i64, y: i64| x >= x0 && x <= x1 && y >= y0 && y <= y1;
+        let rows: Vec<i64> = ((y0 - 1).max(0)..=y1).collect();
+        let parts = map_chunks(rows.len(), |a, bnd| {
+            let mut e = 0.0;
+            for &y in &rows[a..bnd] {
+                for x in (x0 - 1).max(0)..=(x1 + 1).min(w - 1) {
+                    let i = (y * w + x) as usize;
+                    let fi = self.labels[i].is_foreground();
+                    for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+                        let (nx, ny) = (x + dx, y + dy);
+                        if nx < 0 || nx >= w || ny >= h || !(inside(x, y) || inside(nx, ny)) {
+                            continue;
+                        }
+                        let j = (ny * w + nx) as usize;
+                        if fi != self.labels[j].is_foreground() {
+                            e += self.weights[s][i];
+                        }
+                    }
+                }
+            }
+            e
+        });
+        parts.into_iter().sum()
+    }
+
+    /// Boundary term of the current labels over the whole image (Eq. 4).
+    fn boundary_energy(&self, p: &GrabCutParams) -> f64 {
+        let steps = forward_steps(p.neighbourhood);
+        let (w, h) = (self.width as i64, self.height as i64);
+        let parts = map_chunks(self.labels.len(), |a, b| {
+            let mut e = 0.0;
+            for i in a..b {
+                let (x, y) = ((i as i64) % w, (i as i64) / w);
+                let fi = self.labels[i].is_foreground();
+                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || nx >= w || ny >= h {
+                        continue;
+                    }
+                    let j = (ny * w + nx) as usize;
+                    if fi != self.labels[j].is_foreground() {
+                        e += self.weights[s][i];
+                    }
+                }
+            }
+            e
+        });
+        parts.into_iter().sum()
+    }
+
+    /// The graph over the box of free pixels, with its n-links; hard neighbours
+    /// outside the box folded into t-link constants.
+    fn build_graph(&mut self, p: &GrabCutParams) -> Result<()> {
+        let (w, h) = (self.width, self.height);
+        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+        for y in 0..h {
+            for x in 0..w {
+                if self.labels[self.index(x, y)].is_free() {
+                    x0 = x0.min(x);
+                    y0 = y0.min(y);
+                    x1 = x1.max(x);
+                    y1 = y1.max(y);
+                }
+            }
+        }
+        if x0 == u32::MAX {
+            return Ok(()); // nothing to decide
+        }
+        let bbox = Rect::new(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+        let conn = match p.neighbourhood {
+            Neighbourhood::Four => GridConnectivity::Four,
+            Neighbourhood::Eight => GridConnectivity::Eight,
+        };
+        let mut g = GridGraph::<i32>::new_2d(bbox.width, bbox.height, conn)?;
+        let mut folded = vec![(0.0f64, 0.0f64); bbox.width as usize * bbox.height as usize];
+        let inside = |x: i64, y: i64| x >= i64::from(x0) && x <= i64::from(x1) && y >= i64::from(y0) && y <= i64::from(y1);
+        let steps = forward_steps(p.neighbourhood);
+        for y in 0..i64::from(h) {
+            for x in 0..i64::from(w) {
+                let i = (y * i64::from(w) + x) as usize;
+                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || nx >= i64::from(w) || ny >= i64::from(h) {
+                        continue;
+                    }
+                    let j = (ny * i64::from(w) + nx) as usize;
+                    let wt = self.weights[s][i];
+                    match (inside(x, y), inside(nx, ny)) {
+                        (true, true) => {
+                            let node = NodeId::new(((y - i64::from(y0)) * i64::from(bbox.width) + (x - i64::from(x0))) as u32);
+                            let c = (wt * CAPACITY_SCALE).round() as i32;
+                            g.set_neighbor_capacities(node, grid_dir(dx, dy), c, c)?;
+                        }
+                        (true, false) | (false, true) => {
+                            // The outside pixel is hard: cutting the pair costs wt
+                            // exactly when the box pixel takes the other label.
+                            let (bx, by, other) = if inside(x, y) { (x, y, j) } else { (nx, ny, i) };
+                            let b = ((by - i64::from(y0)) * i64::from(bbox.width) + (bx - i64::from(x0))) as usize;
+                            if self.labels[other].is_foreground() {
+                                folded[b].1 += wt; // box pixel on the sink side pays
+                            } else {
+                                folded[b].0 += wt; // box pixel on the source side pays
+                            }
+                        }
+                        (false, false) => {}
+                    }
+                }
+            }
+        }
+        self.bbox = Some(bbox);
+        self.folded = folded;
+        self.graph = Some(g);
+        Ok(())
+    }
+
+    fn run(&mut self, p: &GrabCutParams) -> Result<()> {
+        let k = p.components;
+        let Some(bbox) = self.bbox else {
+            self.converged = true;
+            return Ok(());
+        };
+        // Pairs away from the box never change: their boundary energy is a constant.
+        self.boundary_const = 0.0;
+        self.boundary_const = self.boundary_energy(p) - self.boundary_in_box(p, bbox);
+        let mut previous = {
+            let (sb, sf) = self.statistics(k);
+            self.bg.cost_of_stats(&sb) + self.fg.cost_of_stats(&sf) + self.boundary(p)
+        };
+        for _ in 0..p.max_iterations {
+            // 1. Region costs of both labels for every box pixel.
+            let bw = bbox.width as usize;
+            let costs: Vec<BoxCost> = {
+                let (features, bg, fg, width) = (&self.features, &self.bg, &self.fg, self.width as usize);
+                let nb = bw * bbox.height as usize;
+                map_chunks(nb, |a, b| {
+                    (a..b)
+                        .map(|q| {
+                            let i = (bbox.y as usize + q / bw) * width + bbox.x as usize + q % bw;
+                            let f = &features[i];
+                            match p.data_term {
+                                DataTerm::BestComponent => {
+                                    let ((cb, kb), (cf, kf)) = (bg.best(f), fg.best(f));
+                                    BoxCost { cb, cf, kb, kf }
+                                }
+                                DataTerm::Mixture => BoxCost {
+                                    cb: bg.mixture_cost(f),
+                                    cf: fg.mixture_cost(f),
+                                    kb: bg.most_likely(f),
+                                    kf: fg.most_likely(f),
+                                },
+                            }
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .into_iter()
+                .flatten()
+                .collect()
+            };
+            let before: Vec<Label> = self.labels.clone();
+            let unary_box = |labels: &[Label], s: &Self| -> f64 {
+                let mut e = 0.0;
+                for (q, c) in costs.iter().enumerate() {
+                    let i = s.index(bbox.x + (q % bw) as u32, bbox.y + (q / bw) as u32);
+                    e += if labels[i].is_foreground() { c.cf } else { c.cb };
+                }
+                e
+            };
+            let e_before = unary_box(&self.labels, self) + self.boundary(p);
+            // 2. t-links and the cut.
+            let graph = self.graph.as_mut().expect("a box has a graph");
+            for (q, &BoxCost { cb, cf, .. }) in costs.iter().enumerate() {
+                let i = (bbox.y as usize + q / bw) * self.width as usize + bbox.x as usize + q % bw;
+                let (fs, ft) = self.folded[q];
+                let (mut src, mut snk) = match self.labels[i] {
+                    Label::Background => (0.0, self.lambda),
+                    Label::Foreground => (self.lambda, 0.0),
+                    _ => {
+                        let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                        let m = cb.min(cf);
+                        // Source side = foreground: cutting source -> p (p in the
+                        // background) costs D_bg, p -> sink costs D_fg.
+                        (cb - m, cf - m)
+                    }
+                };
+                src += ft;
+                snk += fs;
+                let (src, snk) = if src.is_finite() && snk.is_finite() { (src, snk) } else { (0.0, 0.0) };
+                graph.set_terminal_capacities(
+                    NodeId::new(q as u32),
+                    (src * CAPACITY_SCALE).round() as i32,
+                    (snk * CAPACITY_SCALE).round() as i32,
+                )?;
+            }
+            graph.maxflow()?;
+            for q in 0..costs.len() {
+                let i = (bbox.y as usize + q / bw) * self.width as usize + bbox.x as usize + q % bw;
+                if self.labels[i].is_free() {
+                    self.labels[i] = match graph.segment(NodeId::new(q as u32)) {
+                        Some(Segment::Sink) => Label::ProbablyBackground,
+                        _ => Label::ProbablyForeground,
+                    };
+                }
+            }
+            let e_after = unary_box(&self.labels, self) + self.boundary(p);
+            if p.data_term == DataTerm::BestComponent && e_after > e_before {
+                // The integer cut missed the exact optimum: keep the old labels.
+                self.labels = before.clone();
+            }
+            let n_fg = self.labels.iter().filter(|l| l.is_foreground()).count();
+            if n_fg == 0 || n_fg == self.labels.len() {
+                // One side emptied: nothing left to model; stop here.
+                self.converged = true;
+                let (sb, sf) = self.statistics(k);
+                self.energies.push(self.bg.cost_of_stats(&sb) + self.fg.cost_of_stats(&sf) + self.boundary(p));
+                return Ok(());
+            }
+            // 3. Assignment (box pixels: the argmins found with these same models
+            // above; the others afresh) and refit.
+            for (q, c) in costs.iter().enumerate() {
+                let i = (bbox.y as usize + q / bw) * self.width as usize + bbox.x as usize + q % bw;
+                self.comp[i] = if self.labels[i].is_foreground() { c.kf } else { c.kb };
+            }
+            self.assign_outside(p.data_term, bbox);
+            let (sb, sf) = self.statistics(k);
+            let keep = p.data_term == DataTerm::BestComponent;
+            self.bg = Gmm::fit(&sb, keep.then_some(&self.bg), self.depth_fallback);
+            self.fg = Gmm::fit(&sf, keep.then_some(&self.fg), self.depth_fallback);
+            let e = self.bg.cost_of_stats(&sb) + self.fg.cost_of_stats(&sf) + self.boundary(p);
+            self.energies.push(e);
+            let unchanged = self.labels == before;
+            if unchanged || previous - e <= p.tolerance * previous.abs() {
+                self.converged = true;
+                break;
+            }
+            previous = e;
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Segmentation {
+        Segmentation {
+            width: self.width,
+            height: self.height,
+            labels: self.labels,
+            energies: self.energies,
+            converged: self.converged,
+            background: self.bg,
+            foreground: self.fg,
+        }
+    }
+}
