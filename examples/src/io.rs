@@ -45,14 +45,16 @@ pub(crate) fn parse_box(s: &str) -> Result<BoxArg, String> {
 }
 
 /// Reads a 16-bit single-channel depth PNG.
-pub(crate) fn read_depth16(path: &Path) -> Result<image::ImageBuffer<image::Luma<u16>, Vec<u16>>, CliError> {
+pub(crate) fn read_depth16(
+    path: &Path,
+) -> Result<image::ImageBuffer<image::Luma<u16>, Vec<u16>>, CliError> {
     let reader = image::ImageReader::open(path)
         .map_err(|e| CliError::usage(format!("cannot open depth image {}: {e}", path.display())))?
         .with_guessed_format()
         .map_err(|e| CliError::usage(format!("cannot read depth image {}: {e}", path.display())))?;
-    let img = reader
-        .decode()
-        .map_err(|e| CliError::usage(format!("cannot decode depth image {}: {e}", path.display())))?;
+    let img = reader.decode().map_err(|e| {
+        CliError::usage(format!("cannot decode depth image {}: {e}", path.display()))
+    })?;
     match img {
         image::DynamicImage::ImageLuma16(d) => Ok(d),
         other => Err(CliError::usage(format!(

@@ -30,21 +30,40 @@ use crate::error::{Error, Result};
 /// # Errors
 /// [`Error::InvalidParameter`] for a non-finite sigma or a window radius above
 /// 64.
-pub fn bilateral_filter<C>(image: &ImageBuffer<Rgb<u8>, C>, d: i32, sigma_color: f64, sigma_space: f64) -> Result<RgbImage>
+pub fn bilateral_filter<C>(
+    image: &ImageBuffer<Rgb<u8>, C>,
+    d: i32,
+    sigma_color: f64,
+    sigma_space: f64,
+) -> Result<RgbImage>
 where
     C: Deref<Target = [u8]>,
 {
     if !sigma_color.is_finite() {
-        return Err(Error::InvalidParameter { name: "sigma_color", value: sigma_color });
+        return Err(Error::InvalidParameter {
+            name: "sigma_color",
+            value: sigma_color,
+        });
     }
     if !sigma_space.is_finite() {
-        return Err(Error::InvalidParameter { name: "sigma_space", value: sigma_space });
+        return Err(Error::InvalidParameter {
+            name: "sigma_space",
+            value: sigma_space,
+        });
     }
     let sigma_color = if sigma_color <= 0.0 { 1.0 } else { sigma_color };
     let sigma_space = if sigma_space <= 0.0 { 1.0 } else { sigma_space };
-    let radius = if d <= 0 { (sigma_space * 1.5).round() as i64 } else { i64::from(d / 2) }.max(1);
+    let radius = if d <= 0 {
+        (sigma_space * 1.5).round() as i64
+    } else {
+        i64::from(d / 2)
+    }
+    .max(1);
     if radius > 64 {
-        return Err(Error::InvalidParameter { name: "filter radius", value: radius as f64 });
+        return Err(Error::InvalidParameter {
+            name: "filter radius",
+            value: radius as f64,
+        });
     }
     let (w, h) = image.dimensions();
     let (wi, hi) = (i64::from(w), i64::from(h));
@@ -62,7 +81,11 @@ where
             if r2.sqrt() > radius as f64 {
                 continue;
             }
-            window.push((dx, dy, (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32));
+            window.push((
+                dx,
+                dy,
+                (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32,
+            ));
         }
     }
     // BORDER_REFLECT_101: -1 -> 1, n -> n - 2 (a 1-pixel axis maps to 0).
@@ -79,7 +102,11 @@ where
         let y = y as i64;
         for x in 0..wi {
             let c = 3 * (y * wi + x) as usize;
-            let (r0, g0, b0) = (i32::from(src[c]), i32::from(src[c + 1]), i32::from(src[c + 2]));
+            let (r0, g0, b0) = (
+                i32::from(src[c]),
+                i32::from(src[c + 1]),
+                i32::from(src[c + 2]),
+            );
             let (mut sr, mut sg, mut sb, mut sw) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
             let interior = x >= radius && y >= radius && x + radius < wi && y + radius < hi;
             for &(dx, dy, ws) in &window {
@@ -88,7 +115,11 @@ where
                 } else {
                     3 * (reflect(y + dy, hi) * w as usize + reflect(x + dx, wi))
                 };
-                let (r, g, b) = (i32::from(src[j]), i32::from(src[j + 1]), i32::from(src[j + 2]));
+                let (r, g, b) = (
+                    i32::from(src[j]),
+                    i32::from(src[j + 1]),
+                    i32::from(src[j + 2]),
+                );
                 let l1 = ((r - r0).abs() + (g - g0).abs() + (b - b0).abs()) as usize;
                 let wt = ws * color_lut[l1];
                 sr += wt * r as f32;
@@ -106,10 +137,14 @@ where
     #[cfg(feature = "rayon")]
     {
         use rayon::prelude::*;
-        out.par_chunks_mut(stride).enumerate().for_each(|(y, d)| row(y, d));
+        out.par_chunks_mut(stride)
+            .enumerate()
+            .for_each(|(y, d)| row(y, d));
     }
     #[cfg(not(feature = "rayon"))]
-    out.chunks_mut(stride).enumerate().for_each(|(y, d)| row(y, d));
+    out.chunks_mut(stride)
+        .enumerate()
+        .for_each(|(y, d)| row(y, d));
     Ok(out)
 }
 
@@ -124,14 +159,23 @@ mod tests {
         let one = RgbImage::from_pixel(1, 1, Rgb([1, 2, 3]));
         assert_eq!(bilateral_filter(&one, 5, 10.0, 10.0).unwrap(), one);
         let line = RgbImage::from_fn(1, 7, |_, y| Rgb([y as u8 * 30, 0, 0]));
-        assert_eq!(bilateral_filter(&line, 3, 1.0, 1.0).unwrap().dimensions(), (1, 7));
+        assert_eq!(
+            bilateral_filter(&line, 3, 1.0, 1.0).unwrap().dimensions(),
+            (1, 7)
+        );
         assert!(bilateral_filter(&img, 9, f64::NAN, 1.0).is_err());
         assert!(bilateral_filter(&img, 1000, 1.0, 1.0).is_err());
     }
 
     #[test]
     fn matches_a_direct_evaluation() {
-        let img = RgbImage::from_fn(9, 7, |x, y| Rgb([(x * 29 + y * 7) as u8, (x * y * 5) as u8, (200 - x * 11) as u8]));
+        let img = RgbImage::from_fn(9, 7, |x, y| {
+            Rgb([
+                (x * 29 + y * 7) as u8,
+                (x * y * 5) as u8,
+                (200 - x * 11) as u8,
+            ])
+        });
         let out = bilateral_filter(&img, 5, 30.0, 2.0).unwrap();
         // Pixel (4, 3) is interior for radius 2.
         let (x0, y0) = (4i64, 3i64);
@@ -143,8 +187,11 @@ mod tests {
                     continue;
                 }
                 let q = img.get_pixel((x0 + dx) as u32, (y0 + dy) as u32);
-                let l1: i32 = (0..3).map(|c| (i32::from(q[c]) - i32::from(p0[c])).abs()).sum();
-                let wt = (-((dx * dx + dy * dy) as f64) / 8.0).exp() * (-(f64::from(l1 * l1)) / 1800.0).exp();
+                let l1: i32 = (0..3)
+                    .map(|c| (i32::from(q[c]) - i32::from(p0[c])).abs())
+                    .sum();
+                let wt = (-((dx * dx + dy * dy) as f64) / 8.0).exp()
+                    * (-(f64::from(l1 * l1)) / 1800.0).exp();
                 for c in 0..3 {
                     s[c] += wt * f64::from(q[c]);
                 }

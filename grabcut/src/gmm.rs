@@ -44,7 +44,12 @@ pub(crate) struct Stats {
 impl Stats {
     #[inline]
     pub(crate) fn add(&mut self, f: &Feature) {
-        let z = [f64::from(f[0]), f64::from(f[1]), f64::from(f[2]), f64::from(f[3])];
+        let z = [
+            f64::from(f[0]),
+            f64::from(f[1]),
+            f64::from(f[2]),
+            f64::from(f[3]),
+        ];
         if has_depth(f) {
             self.nv += 1.0;
             for a in 0..4 {
@@ -86,11 +91,19 @@ impl Stats {
     }
 
     fn ss_v(&self, a: usize, b: usize) -> f64 {
-        if a <= b { self.ssv[a][b] } else { self.ssv[b][a] }
+        if a <= b {
+            self.ssv[a][b]
+        } else {
+            self.ssv[b][a]
+        }
     }
 
     fn ss_i(&self, a: usize, b: usize) -> f64 {
-        if a <= b { self.ssi[a][b] } else { self.ssi[b][a] }
+        if a <= b {
+            self.ssi[a][b]
+        } else {
+            self.ssi[b][a]
+        }
     }
 }
 
@@ -269,7 +282,13 @@ impl Gaussian {
         if inv4.is_none() {
             mean[3] = f64::NAN;
         }
-        Self { mean, cov, inv3, logdet3, inv4 }
+        Self {
+            mean,
+            cov,
+            inv3,
+            logdet3,
+            inv4,
+        }
     }
 
     /// Sum over the samples of `ln det + Mahalanobis^2`, from their statistics:
@@ -474,6 +493,43 @@ impl Gmm {
         best.1
     }
 
+    /// The region cost of a sample and its component under a data term: the
+    /// best component's `D_k` and that `k`, or the mixture's cost and the most
+    /// likely `k` (OpenCV's pair), from one evaluation of every component.
+    #[inline]
+    pub(crate) fn cost_and_component(&self, f: &Feature, term: crate::DataTerm) -> (f64, u8) {
+        match term {
+            crate::DataTerm::BestComponent => self.best(f),
+            crate::DataTerm::Mixture => {
+                let mut lo = f64::INFINITY;
+                let mut likely = (f64::INFINITY, 0u8);
+                let mut costs = [f64::INFINITY; 16];
+                for (k, g) in self.components.iter().enumerate().take(16) {
+                    if self.weights[k] <= 0.0 {
+                        continue;
+                    }
+                    let c2 = g.cost2(f);
+                    if c2 < likely.0 {
+                        likely = (c2, k as u8);
+                    }
+                    costs[k] = self.neg_log_w[k] + 0.5 * c2;
+                    lo = lo.min(costs[k]);
+                }
+                if !lo.is_finite() {
+                    return (lo, 0);
+                }
+                // Terms more than 40 below the largest (e^-40 < 1e-17) vanish in
+                // the sum anyway; skipping them saves their exp.
+                let s: f64 = costs
+                    .iter()
+                    .filter(|&&c| c - lo < 40.0)
+                    .map(|&c| (lo - c).exp())
+                    .sum();
+                (lo - s.ln(), likely.1)
+            }
+        }
+    }
+
     /// `-ln sum_k pi_k N_k(z)` (OpenCV's t-link), by log-sum-exp.
     #[inline]
     pub(crate) fn mixture_cost(&self, f: &Feature) -> f64 {
@@ -493,7 +549,11 @@ impl Gmm {
     /// Fits a mixture from per-component statistics. With `previous`, a component
     /// keeps its previous Gaussian when that explains its samples better than the
     /// (regularised) refit, so the fit never raises the energy.
-    pub(crate) fn fit(stats: &[Stats], previous: Option<&Gmm>, depth_fallback: Option<(f64, f64)>) -> Self {
+    pub(crate) fn fit(
+        stats: &[Stats],
+        previous: Option<&Gmm>,
+        depth_fallback: Option<(f64, f64)>,
+    ) -> Self {
         let total: f64 = stats.iter().map(Stats::count).sum::<f64>().max(1.0);
         let mut weights = Vec::with_capacity(stats.len());
         let mut components = Vec::with_capacity(stats.len());
@@ -501,17 +561,27 @@ impl Gmm {
             weights.push(s.count() / total);
             let fresh = Gaussian::fit(s, depth_fallback);
             let chosen = match previous.and_then(|p| p.components.get(k)) {
-                Some(old) if s.count() > 0.0 && old.cost2_of_stats(s) < fresh.cost2_of_stats(s) => old.clone(),
+                Some(old) if s.count() > 0.0 && old.cost2_of_stats(s) < fresh.cost2_of_stats(s) => {
+                    old.clone()
+                }
                 _ => fresh,
             };
             components.push(chosen);
         }
-        let neg_log_w = weights.iter().map(|&w| if w > 0.0 { -w.ln() } else { f64::INFINITY }).collect();
-        Self { weights, neg_log_w, components }
+        let neg_log_w = weights
+            .iter()
+            .map(|&w| if w > 0.0 { -w.ln() } else { f64::INFINITY })
+            .collect();
+        Self {
+            weights,
+            neg_log_w,
+            components,
+        }
     }
 
     /// Sum of D_k over the samples summarised by `stats` (the region term of the
     /// samples, Eq. 2), without touching a pixel.
+    #[cfg(test)]
     pub(crate) fn cost_of_stats(&self, stats: &[Stats]) -> f64 {
         let mut e = 0.0;
         for (k, s) in stats.iter().enumerate() {
@@ -538,7 +608,16 @@ mod tests {
         let pts: Vec<Feature> = (0..40)
             .map(|i| {
                 let x = i as f32;
-                [x, 2.0 * x + (i % 3) as f32, 100.0 - x * 0.5 + (i % 5) as f32, if i % 4 == 0 { f32::NAN } else { 3.0 * x + (i % 7) as f32 }]
+                [
+                    x,
+                    2.0 * x + (i % 3) as f32,
+                    100.0 - x * 0.5 + (i % 5) as f32,
+                    if i % 4 == 0 {
+                        f32::NAN
+                    } else {
+                        3.0 * x + (i % 7) as f32
+                    },
+                ]
             })
             .collect();
         let s = stats_of(&pts);
@@ -546,7 +625,10 @@ mod tests {
             let g = Gmm::fit(std::slice::from_ref(&s), None, fallback);
             let direct: f64 = pts.iter().map(|p| g.component_cost(0, p)).sum();
             let from_stats = g.cost_of_stats(std::slice::from_ref(&s));
-            assert!((direct - from_stats).abs() < 1e-6 * direct.abs().max(1.0), "{direct} vs {from_stats}");
+            assert!(
+                (direct - from_stats).abs() < 1e-6 * direct.abs().max(1.0),
+                "{direct} vs {from_stats}"
+            );
         }
     }
 
@@ -564,8 +646,16 @@ mod tests {
 
     #[test]
     fn mixture_cost_is_below_best_component() {
-        let a = stats_of(&[[0.0, 0.0, 0.0, f32::NAN], [2.0, 1.0, 0.0, f32::NAN], [1.0, 3.0, 1.0, f32::NAN]]);
-        let b = stats_of(&[[10.0, 10.0, 10.0, f32::NAN], [12.0, 11.0, 9.0, f32::NAN], [9.0, 13.0, 11.0, f32::NAN]]);
+        let a = stats_of(&[
+            [0.0, 0.0, 0.0, f32::NAN],
+            [2.0, 1.0, 0.0, f32::NAN],
+            [1.0, 3.0, 1.0, f32::NAN],
+        ]);
+        let b = stats_of(&[
+            [10.0, 10.0, 10.0, f32::NAN],
+            [12.0, 11.0, 9.0, f32::NAN],
+            [9.0, 13.0, 11.0, f32::NAN],
+        ]);
         let g = Gmm::fit(&[a, b], None, None);
         let z = [5.0, 5.0, 5.0, f32::NAN];
         assert!(g.mixture_cost(&z) <= g.best(&z).0);

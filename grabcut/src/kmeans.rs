@@ -25,7 +25,12 @@ pub struct KMeansParams {
 impl Default for KMeansParams {
     /// OpenCV's choice for GrabCut: 5 clusters, 10 iterations.
     fn default() -> Self {
-        Self { k: 5, max_iterations: 10, tolerance: 1e-3, seed: 0 }
+        Self {
+            k: 5,
+            max_iterations: 10,
+            tolerance: 1e-3,
+            seed: 0,
+        }
     }
 }
 
@@ -167,7 +172,11 @@ fn update_centres(points: &[Feature], labels: &[u8], centres: &mut [Feature]) ->
         for c in 0..3 {
             centres[j][c] = (sum[j][c] / n[j] as f64) as f32;
         }
-        centres[j][3] = if nd[j] > 0 { (sum[j][3] / nd[j] as f64) as f32 } else { f32::NAN };
+        centres[j][3] = if nd[j] > 0 {
+            (sum[j][3] / nd[j] as f64) as f32
+        } else {
+            f32::NAN
+        };
         moved = moved.max(dist2(&old, &centres[j]).sqrt());
     }
     moved
@@ -185,7 +194,10 @@ mod tests {
             pts.push([10.0 + e, 10.0, 10.0, f32::NAN]);
             pts.push([200.0 - e, 190.0, 180.0, f32::NAN]);
         }
-        let p = KMeansParams { k: 2, ..KMeansParams::default() };
+        let p = KMeansParams {
+            k: 2,
+            ..KMeansParams::default()
+        };
         let l = kmeans(&pts, &p);
         assert_eq!(l, kmeans(&pts, &p));
         for pair in l.chunks(2) {

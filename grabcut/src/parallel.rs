@@ -33,10 +33,38 @@ where
     #[cfg(feature = "rayon")]
     {
         use rayon::prelude::*;
-        data.par_chunks_mut(CHUNK).enumerate().for_each(|(c, s)| f(c * CHUNK, s));
+        data.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, s)| f(c * CHUNK, s));
     }
     #[cfg(not(feature = "rayon"))]
     {
-        data.chunks_mut(CHUNK).enumerate().for_each(|(c, s)| f(c * CHUNK, s));
+        data.chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, s)| f(c * CHUNK, s));
+    }
+}
+
+/// `f(start, slice)` over chunks of a mutable slice, results in chunk order.
+pub(crate) fn map_chunks_mut<T, R, F>(data: &mut [T], f: F) -> Vec<R>
+where
+    T: Send,
+    R: Send,
+    F: Fn(usize, &mut [T]) -> R + Sync + Send,
+{
+    #[cfg(feature = "rayon")]
+    {
+        use rayon::prelude::*;
+        data.par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, s)| f(c * CHUNK, s))
+            .collect()
+    }
+    #[cfg(not(feature = "rayon"))]
+    {
+        data.chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, s)| f(c * CHUNK, s))
+            .collect()
     }
 }

@@ -34,13 +34,19 @@ pub(crate) struct Args {
     /// Seed of the k-means initialisation.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// OpenCV's region term (mixture t-links, assignment without weights) instead
-    /// of the paper's.
-    #[arg(long)]
-    opencv_data_term: bool,
+    /// Region term: `mixture` (OpenCV's: the whole mixture's cost) or
+    /// `best-component` (the paper's Eq. 3 with -ln pi, the best component's cost).
+    #[arg(long, value_enum, default_value_t = DataTermArg::Mixture)]
+    data_term: DataTermArg,
     /// Output mask: 8-bit PNG, 255 object, 0 background.
     #[arg(long)]
     out: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum DataTermArg {
+    Mixture,
+    BestComponent,
 }
 
 /// Prints `{"iterations", "energy", "foreground_pixels", "seconds"}`.
@@ -49,20 +55,29 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let rgb = io::read_rgb(&args.image)?;
     let depth = args.depth.as_deref().map(io::read_depth16).transpose()?;
     if !(args.depth_scale.is_finite() && args.depth_scale > 0.0) {
-        return Err(CliError::usage(format!("--depth-scale must be a positive number, got {}", args.depth_scale)));
+        return Err(CliError::usage(format!(
+            "--depth-scale must be a positive number, got {}",
+            args.depth_scale
+        )));
     }
     let input = if args.no_filter {
         rgb
     } else {
-        grabcut::bilateral_filter(&rgb, 9, 75.0, 75.0).map_err(|e| CliError::failure(e.to_string()))?
+        grabcut::bilateral_filter(&rgb, 9, 75.0, 75.0)
+            .map_err(|e| CliError::failure(e.to_string()))?
     };
     let mut params = GrabCutParams::default().with_max_iterations(args.iters);
     params.seed = args.seed;
-    if args.opencv_data_term {
-        params.data_term = grabcut::DataTerm::Mixture;
-    }
-    let depth_arg = depth.as_ref().map(|d| Depth { image: d, scale: args.depth_scale });
-    let seg = grabcut(&input, depth_arg, Init::Rect(args.rect.0), &params).map_err(|e| CliError::usage(e.to_string()))?;
+    params.data_term = match args.data_term {
+        DataTermArg::Mixture => grabcut::DataTerm::Mixture,
+        DataTermArg::BestComponent => grabcut::DataTerm::BestComponent,
+    };
+    let depth_arg = depth.as_ref().map(|d| Depth {
+        image: d,
+        scale: args.depth_scale,
+    });
+    let seg = grabcut(&input, depth_arg, Init::Rect(args.rect.0), &params)
+        .map_err(|e| CliError::usage(e.to_string()))?;
     io::write_gray_png(&args.out, &seg.mask())?;
     println!(
         "{}",

@@ -309,6 +309,48 @@ impl<C: Capacity> Core<C> {
 
     // ----- initialisation -----
 
+    /// Saturates the paths source -> i -> j -> sink of one arc, in one pass over
+    /// the arcs, before the trees are grown: they are the most common augmenting
+    /// paths in vision graphs, and pushing them directly spares BK the tree
+    /// growth and the orphans their saturation would create.
+    fn push_short_paths<T: Topology>(&mut self, topo: &T) -> Result<()> {
+        for i in 0..self.nodes() as u32 {
+            if self.nodes[i as usize].tr <= C::ZERO {
+                continue;
+            }
+            for a in topo.arcs(i) {
+                let r = self.rcap[a as usize];
+                if r <= C::ZERO {
+                    continue;
+                }
+                let j = topo.head(a);
+                let tj = self.nodes[j as usize].tr;
+                if tj >= C::ZERO {
+                    continue;
+                }
+                let ti = self.nodes[i as usize].tr;
+                let mut b = if ti < r { ti } else { r };
+                let need = tj.neg();
+                if need < b {
+                    b = need;
+                }
+                let s = topo.sister(a);
+                self.rcap[a as usize] = r.sub(b);
+                self.rcap[s as usize] = self.rcap[s as usize].add(b);
+                self.nodes[i as usize].tr = ti.sub(b);
+                self.nodes[j as usize].tr = tj.add(b);
+                self.flow = C::flow_add(self.flow, b).ok_or(Error::Overflow {
+                    what: "the flow",
+                    ty: std::any::type_name::<C>(),
+                })?;
+                if self.nodes[i as usize].tr <= C::ZERO {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn fresh_init(&mut self) {
         self.queue = [(NONE, NONE); 2];
         self.orphans.clear();
@@ -393,6 +435,7 @@ impl<C: Capacity> Core<C> {
         if reuse && self.solves > 0 {
             self.reuse_init(topo);
         } else {
+            self.push_short_paths(topo)?;
             self.fresh_init();
         }
         let mut current = NONE;
