@@ -119,7 +119,7 @@ fn changes(p: &Problem, seed: u64) -> Vec<(u32, i32, i32)> {
     (0..p.terminals.len() as u32)
         .filter_map(|i| {
             let x = rng.next_u64();
-            (x % 3 != 0).then(|| {
+            (!x.is_multiple_of(3)).then(|| {
                 let (s, t) = p.terminals[i as usize];
                 let jitter = (x >> 8) as i32 % 21 - 10;
                 ((i), (s + jitter).max(0), (t - jitter).max(0))

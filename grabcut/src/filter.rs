@@ -198,8 +198,8 @@ mod tests {
                 sw += wt;
             }
         }
-        for c in 0..3 {
-            let expect = (s[c] / sw).round();
+        for (c, sc) in s.iter().enumerate() {
+            let expect = (sc / sw).round();
             assert!((f64::from(out.get_pixel(4, 3)[c]) - expect).abs() <= 1.0);
         }
     }

@@ -21,6 +21,9 @@
 //! that is what lets GrabCut keep a component's old parameters when a
 //! regularised refit would be worse, and so guarantee an energy that never rises.
 
+// Small dense matrix code reads best with index loops.
+#![allow(clippy::needless_range_loop)]
+
 use crate::feature::{Feature, has_depth};
 
 /// Added to a covariance's diagonal when it is singular (OpenCV: 0.01 when
@@ -118,7 +121,7 @@ fn cholesky<const N: usize>(m: &[[f64; N]; N]) -> Option<[[f64; N]; N]> {
                 s -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(s > 0.0) || !s.is_finite() {
+                if s.is_nan() || s <= 0.0 || !s.is_finite() {
                     return None;
                 }
                 l[i][i] = s.sqrt();

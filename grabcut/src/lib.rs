@@ -9,14 +9,15 @@ pub mod maxflow;
 mod parallel;
 mod rng;
 mod segment;
+mod support;
 
 pub use error::{Error, Result};
 pub use filter::bilateral_filter;
 pub use gmm::{Gaussian, Gmm};
 pub use kmeans::KMeansParams;
 pub use segment::{
-    CAPACITY_SCALE, DataTerm, Depth, GrabCutParams, Init, Label, Neighbourhood, Rect, Segmentation,
-    grabcut,
+    CAPACITY_SCALE, DataTerm, Depth, DepthFeature, GrabCutParams, Init, Label, Neighbourhood, Rect,
+    Segmentation, grabcut,
 };
 
 /// The image crate, re-exported: its buffers appear in this crate's signatures.

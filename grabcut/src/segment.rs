@@ -45,6 +45,7 @@ use crate::gmm::{Gmm, Stats};
 use crate::kmeans::{KMeansParams, kmeans};
 use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, NodeId, Segment};
 use crate::parallel::{for_chunks_mut, map_chunks};
+use crate::support::{fit_support_plane, neighbourhood};
 
 /// Energies are turned into i32 capacities at this many units per energy unit.
 pub const CAPACITY_SCALE: f64 = 1000.0;
@@ -194,6 +195,23 @@ pub struct GrabCutParams {
     pub depth_weight: f64,
     /// Whether depth differences enter the boundary term too (they do by default).
     pub depth_in_boundary: bool,
+    /// What the depth feature measures.
+    pub depth_feature: DepthFeature,
+}
+
+/// The depth feature of the RGB-D mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum DepthFeature {
+    /// Height in front of the support plane along the view ray, in metres times
+    /// `depth_weight`: `z_plane(u, v) - z`. The plane is fitted to the depth
+    /// around the box (RANSAC on inverse depth, which is linear in the pixel for
+    /// any plane, so no intrinsics are needed) and trusted only near the box;
+    /// without a plane the raw depth is used. The default: a target stands out of
+    /// its table, while the table's own depth spans a range.
+    #[default]
+    AboveSupport,
+    /// The raw depth.
+    Raw,
 }
 
 impl Default for GrabCutParams {
@@ -209,6 +227,7 @@ impl Default for GrabCutParams {
             kmeans_iterations: 10,
             depth_weight: 1000.0,
             depth_in_boundary: true,
+            depth_feature: DepthFeature::AboveSupport,
         }
     }
 }
@@ -359,8 +378,8 @@ where
 {
     let (width, height) = image.dimensions();
     check_params(params, width, height)?;
-    let features = features(image, depth, params)?;
     let labels = initial_labels(init, width, height)?;
+    let features = features(image, depth, params, &labels)?;
     let mut state = State::new(width, height, features, labels, params)?;
     state.run(params)?;
     Ok(state.finish())
@@ -390,6 +409,7 @@ fn features<C, D>(
     image: &ImageBuffer<Rgb<u8>, C>,
     depth: Option<Depth<'_, D>>,
     p: &GrabCutParams,
+    labels: &[Label],
 ) -> Result<Vec<Feature>>
 where
     C: Deref<Target = [u8]>,
@@ -416,19 +436,69 @@ where
                 value: d.scale,
             });
         }
-        let k = d.scale * p.depth_weight;
-        let mut valid = 0usize;
-        for (fi, &raw) in f.iter_mut().zip(&d.image.as_raw()[..n]) {
-            if raw != 0 {
-                fi[3] = (f64::from(raw) * k) as f32;
-                valid += 1;
-            }
-        }
-        if valid == 0 {
+        let metres: Vec<f32> = d.image.as_raw()[..n]
+            .iter()
+            .map(|&raw| {
+                if raw == 0 {
+                    f32::NAN
+                } else {
+                    (f64::from(raw) * d.scale) as f32
+                }
+            })
+            .collect();
+        if metres.iter().all(|z| z.is_nan()) {
             return Err(Error::NoValidDepth);
+        }
+        let bbox = free_bbox(labels, w, h);
+        let plane = match (p.depth_feature, bbox) {
+            (DepthFeature::AboveSupport, Some(b)) => {
+                fit_support_plane(&metres, w, h, b, p.seed).map(|pl| (pl, neighbourhood(b, w, h)))
+            }
+            _ => None,
+        };
+        for (i, (fi, &z)) in f.iter_mut().zip(&metres).enumerate() {
+            if z.is_nan() {
+                continue;
+            }
+            let value = match plane {
+                Some((pl, near)) => {
+                    let (x, y) = ((i % w as usize) as u32, (i / w as usize) as u32);
+                    // The plane is a local model: far from the box its height says
+                    // nothing, and is left out (as a missing reading).
+                    if x < near.x
+                        || y < near.y
+                        || x >= near.x + near.width
+                        || y >= near.y + near.height
+                    {
+                        continue;
+                    }
+                    match pl.depth_at(f64::from(x), f64::from(y)) {
+                        Some(zp) => zp - f64::from(z),
+                        None => continue,
+                    }
+                }
+                None => f64::from(z),
+            };
+            fi[3] = (value * p.depth_weight) as f32;
         }
     }
     Ok(f)
+}
+
+/// The bounding box of the free pixels, if any.
+fn free_bbox(labels: &[Label], width: u32, height: u32) -> Option<Rect> {
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+    for y in 0..height {
+        for x in 0..width {
+            if labels[y as usize * width as usize + x as usize].is_free() {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    (x0 != u32::MAX).then(|| Rect::new(x0, y0, x1 - x0 + 1, y1 - y0 + 1))
 }
 
 fn initial_labels(init: Init<'_>, width: u32, height: u32) -> Result<Vec<Label>> {
@@ -641,10 +711,6 @@ impl State {
         Ok(state)
     }
 
-    fn index(&self, x: u32, y: u32) -> usize {
-        y as usize * self.width as usize + x as usize
-    }
-
     /// k-means per side, then one assignment and fit (OpenCV's first iteration
     /// before its cut).
     fn init_models(&mut self, p: &GrabCutParams) {
@@ -808,21 +874,11 @@ impl State {
     /// outside the box folded into t-link constants.
     fn build_graph(&mut self, p: &GrabCutParams) -> Result<()> {
         let (w, h) = (self.width, self.height);
-        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
-        for y in 0..h {
-            for x in 0..w {
-                if self.labels[self.index(x, y)].is_free() {
-                    x0 = x0.min(x);
-                    y0 = y0.min(y);
-                    x1 = x1.max(x);
-                    y1 = y1.max(y);
-                }
-            }
-        }
-        if x0 == u32::MAX {
+        let Some(bbox) = free_bbox(&self.labels, w, h) else {
             return Ok(()); // nothing to decide
-        }
-        let bbox = Rect::new(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+        };
+        let (x0, y0) = (bbox.x, bbox.y);
+        let (x1, y1) = (bbox.x + bbox.width - 1, bbox.y + bbox.height - 1);
         let conn = match p.neighbourhood {
             Neighbourhood::Four => GridConnectivity::Four,
             Neighbourhood::Eight => GridConnectivity::Eight,
@@ -910,15 +966,15 @@ impl State {
             };
             let width = self.width as usize;
             let e_before = outside + unary_box(&self.labels, width) + self.boundary(p);
-            if let Some((e_last, bg, fg)) = &last {
-                if e_before > *e_last {
-                    // The refit raised the energy (possible with mixture costs): undo
-                    // it and stop.
-                    self.bg = bg.clone();
-                    self.fg = fg.clone();
-                    self.converged = true;
-                    return Ok(());
-                }
+            if let Some((e_last, bg, fg)) = &last
+                && e_before > *e_last
+            {
+                // The refit raised the energy (possible with mixture costs): undo
+                // it and stop.
+                self.bg = bg.clone();
+                self.fg = fg.clone();
+                self.converged = true;
+                return Ok(());
             }
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");

@@ -28,6 +28,16 @@ pub(crate) struct Args {
     /// Metres per depth unit (0.001 for millimetres).
     #[arg(long, default_value_t = 0.001)]
     depth_scale: f64,
+    /// Depth feature units per metre (1000: one unit per millimetre).
+    #[arg(long, default_value_t = 1000.0)]
+    depth_weight: f64,
+    /// Depth feature: `support` (height in front of the support plane fitted
+    /// around the box) or `raw` (the depth itself).
+    #[arg(long, value_enum, default_value_t = DepthFeatureArg::Support)]
+    depth_feature: DepthFeatureArg,
+    /// Leave depth out of the boundary term.
+    #[arg(long)]
+    no_depth_boundary: bool,
     /// Skip the bilateral filter (d = 9, sigma_color = sigma_space = 75).
     #[arg(long)]
     no_filter: bool,
@@ -41,6 +51,12 @@ pub(crate) struct Args {
     /// Output mask: 8-bit PNG, 255 object, 0 background.
     #[arg(long)]
     out: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum DepthFeatureArg {
+    Support,
+    Raw,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -68,6 +84,12 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     };
     let mut params = GrabCutParams::default().with_max_iterations(args.iters);
     params.seed = args.seed;
+    params.depth_weight = args.depth_weight;
+    params.depth_in_boundary = !args.no_depth_boundary;
+    params.depth_feature = match args.depth_feature {
+        DepthFeatureArg::Support => grabcut::DepthFeature::AboveSupport,
+        DepthFeatureArg::Raw => grabcut::DepthFeature::Raw,
+    };
     params.data_term = match args.data_term {
         DataTermArg::Mixture => grabcut::DataTerm::Mixture,
         DataTermArg::BestComponent => grabcut::DataTerm::BestComponent,

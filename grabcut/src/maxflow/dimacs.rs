@@ -255,9 +255,9 @@ fn reduce(p: &Problem) -> Result<Reduced> {
     };
     let mut node_of = vec![None; p.nodes];
     let mut inner = Vec::with_capacity(p.nodes.saturating_sub(2));
-    for i in 0..p.nodes {
+    for (i, slot) in node_of.iter_mut().enumerate() {
         if i != p.source && i != p.sink {
-            node_of[i] = Some(NodeId(inner.len() as u32));
+            *slot = Some(NodeId(inner.len() as u32));
             inner.push(i as u32);
         }
     }
