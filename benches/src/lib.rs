@@ -51,3 +51,30 @@ pub fn segmented_scene(width: u32, height: u32, seed: u64) -> RgbImage {
         Rgb([120 + n(0) + stripe, 90 + n(8), 60 + n(16) + stripe / 2])
     })
 }
+
+/// A synthetic photo-like scene for GrabCut: a textured elliptical object on a
+/// textured, shaded background, with noise; returns the image and a box around
+/// the object (x, y, w, h).
+#[must_use]
+pub fn grabcut_scene(width: u32, height: u32, seed: u64) -> (RgbImage, (u32, u32, u32, u32)) {
+    let mut rng = XorShift::new(seed);
+    let (cx, cy) = (f64::from(width) * 0.5, f64::from(height) * 0.52);
+    let (rx, ry) = (f64::from(width) * 0.2, f64::from(height) * 0.27);
+    let img = RgbImage::from_fn(width, height, |u, v| {
+        let (x, y) = (f64::from(u), f64::from(v));
+        let n = (rng.next_u64() % 41) as f64 - 20.0;
+        let inside = ((x - cx) / rx).powi(2) + ((y - cy) / ry).powi(2) <= 1.0;
+        let c = if inside {
+            let t = ((x * 0.05).sin() + (y * 0.07).cos()) * 25.0;
+            [170.0 + t, 90.0 + t * 0.5, 60.0]
+        } else {
+            let shade = 0.7 + 0.3 * y / f64::from(height);
+            let t = ((x * 0.02 + y * 0.03).sin()) * 30.0;
+            [(90.0 + t) * shade, (110.0 + t) * shade, (140.0 - t) * shade]
+        };
+        Rgb(c.map(|c| (c + n).clamp(0.0, 255.0) as u8))
+    });
+    let bx = (cx - rx * 1.15) as u32;
+    let by = (cy - ry * 1.15) as u32;
+    (img, (bx, by, (rx * 2.3) as u32, (ry * 2.3) as u32))
+}

@@ -141,3 +141,191 @@ fn help_succeeds() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("--method"));
 }
+
+/// A red disc on a blue background, written to a temporary PNG.
+fn disc_image(name: &str) -> PathBuf {
+    let path = tmp(name);
+    image::RgbImage::from_fn(60, 40, |x, y| {
+        let (dx, dy) = (x as f32 - 30.0, y as f32 - 20.0);
+        if dx * dx + dy * dy < 100.0 {
+            image::Rgb([210, 40, 30])
+        } else {
+            image::Rgb([30, 50, 200])
+        }
+    })
+    .save(&path)
+    .unwrap();
+    path
+}
+
+#[test]
+fn segment_writes_a_mask_the_size_of_the_image() {
+    let img = disc_image("disc.png");
+    let out = tmp("disc-mask.png");
+    let o = grasp(&[
+        "segment",
+        "--image",
+        img.to_str().unwrap(),
+        "--box",
+        "15,5,30,30",
+        "--iters",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    let mask = image::open(&out).unwrap().to_luma8();
+    assert_eq!(mask.dimensions(), (60, 40));
+    let fg = mask.pixels().filter(|p| p.0[0] == 255).count() as u64;
+    assert_eq!(fg, v["foreground_pixels"].as_u64().unwrap());
+    // pi r^2 = 314 with r = 10 (the disc is r < 10 on the pixel grid: 305 px).
+    assert!((280..=330).contains(&fg), "{fg}");
+    assert!(v["iterations"].as_u64().unwrap() >= 1);
+    assert!(v["energy"].as_f64().unwrap().is_finite());
+}
+
+#[test]
+fn segment_bad_input_exits_2() {
+    let img = disc_image("disc2.png");
+    let p = img.to_str().unwrap();
+    let out = tmp("never.png");
+    let o = out.to_str().unwrap();
+    assert_error(
+        &grasp(&["segment", "--image", p, "--box", "1,2,3", "--out", o]),
+        2,
+        "X,Y,W,H",
+    );
+    assert_error(
+        &grasp(&["segment", "--image", p, "--box", "a,2,3,4", "--out", o]),
+        2,
+        "not a non-negative integer",
+    );
+    assert_error(
+        &grasp(&["segment", "--image", p, "--box", "5,5,0,9", "--out", o]),
+        2,
+        "empty box",
+    );
+    assert_error(
+        &grasp(&["segment", "--image", p, "--box", "70,5,9,9", "--out", o]),
+        2,
+        "no pixel inside",
+    );
+    assert_error(
+        &grasp(&["segment", "--image", p, "--box", "0,0,60,40", "--out", o]),
+        2,
+        "no background",
+    );
+    // Depth of another size, and an 8-bit "depth".
+    let d = tmp("depth-small.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(10, 10, image::Luma([500]))
+        .save(&d)
+        .unwrap();
+    assert_error(
+        &grasp(&[
+            "segment",
+            "--image",
+            p,
+            "--box",
+            "15,5,30,30",
+            "--depth",
+            d.to_str().unwrap(),
+            "--out",
+            o,
+        ]),
+        2,
+        "depth image is 10x10",
+    );
+    let d8 = tmp("depth8.png");
+    image::GrayImage::from_pixel(60, 40, image::Luma([5]))
+        .save(&d8)
+        .unwrap();
+    assert_error(
+        &grasp(&[
+            "segment",
+            "--image",
+            p,
+            "--box",
+            "15,5,30,30",
+            "--depth",
+            d8.to_str().unwrap(),
+            "--out",
+            o,
+        ]),
+        2,
+        "16-bit",
+    );
+    let d0 = tmp("depth0.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(60, 40)
+        .save(&d0)
+        .unwrap();
+    assert_error(
+        &grasp(&[
+            "segment",
+            "--image",
+            p,
+            "--box",
+            "15,5,30,30",
+            "--depth",
+            d0.to_str().unwrap(),
+            "--out",
+            o,
+        ]),
+        2,
+        "no valid reading",
+    );
+}
+
+#[test]
+fn maxflow_solves_and_writes_the_cut() {
+    let f = tmp("tiny.max");
+    std::fs::write(
+        &f,
+        "c tiny\np max 4 5\nn 1 s\nn 4 t\na 1 2 3\na 1 3 2\na 2 3 1\na 2 4 2\na 3 4 3\n",
+    )
+    .unwrap();
+    let cut = tmp("tiny.cut");
+    for solver in ["bk", "grid"] {
+        let o = grasp(&[
+            "maxflow",
+            f.to_str().unwrap(),
+            "--solver",
+            solver,
+            "--cut",
+            cut.to_str().unwrap(),
+        ]);
+        if solver == "grid" {
+            // Nodes 2 and 3 form a 2x1 grid: the grid solver takes it.
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        let v = json(&o);
+        assert_eq!(v["flow"].as_i64(), Some(5));
+        assert_eq!(
+            (v["nodes"].as_u64(), v["arcs"].as_u64()),
+            (Some(4), Some(5))
+        );
+        let c = std::fs::read(&cut).unwrap();
+        assert_eq!(c.len(), 5);
+        assert_eq!((c[0], c[3], c[4]), (b'0', b'1', b'\n'));
+    }
+}
+
+#[test]
+fn maxflow_bad_files_exit_2_with_the_line() {
+    let cases = [
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 4 5\n", "line 4"),
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 2 -5\n", "negative capacity"),
+        ("p max 3 1\nn 1 s\na 1 2 5\n", "no sink"),
+        ("hello\n", "line 1"),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let f = tmp(&format!("bad{i}.max"));
+        std::fs::write(&f, text).unwrap();
+        assert_error(&grasp(&["maxflow", f.to_str().unwrap()]), 2, needle);
+    }
+    assert_error(
+        &grasp(&["maxflow", tmp("missing.max").to_str().unwrap()]),
+        2,
+        "missing.max",
+    );
+}

@@ -504,14 +504,15 @@ impl Gmm {
         match term {
             crate::DataTerm::BestComponent => self.best(f),
             crate::DataTerm::Mixture => {
+                let n = self.components.len().min(16);
+                let mut costs = [f64::INFINITY; 16];
                 let mut lo = f64::INFINITY;
                 let mut likely = (f64::INFINITY, 0u8);
-                let mut costs = [f64::INFINITY; 16];
-                for (k, g) in self.components.iter().enumerate().take(16) {
+                for k in 0..n {
                     if self.weights[k] <= 0.0 {
                         continue;
                     }
-                    let c2 = g.cost2(f);
+                    let c2 = self.components[k].cost2(f);
                     if c2 < likely.0 {
                         likely = (c2, k as u8);
                     }
@@ -521,14 +522,24 @@ impl Gmm {
                 if !lo.is_finite() {
                     return (lo, 0);
                 }
-                // Terms more than 40 below the largest (e^-40 < 1e-17) vanish in
-                // the sum anyway; skipping them saves their exp.
-                let s: f64 = costs
-                    .iter()
-                    .filter(|&&c| c - lo < 40.0)
-                    .map(|&c| (lo - c).exp())
-                    .sum();
-                (lo - s.ln(), likely.1)
+                // -ln sum_k e^-c_k = lo - ln(1 + sum_{k != min} e^-(c_k - lo)). Terms
+                // more than 36 above the smallest (e^-36 < 2.4e-16, below f64's
+                // epsilon) vanish anyway; the rest are summed in f32, whose 1e-7
+                // relative error is far below the capacities' 1e-3 resolution.
+                let mut sum = 0.0f32;
+                let mut skipped_min = false;
+                for &c in &costs[..n] {
+                    let d = c - lo;
+                    if d == 0.0 && !skipped_min {
+                        skipped_min = true;
+                    } else if d < 36.0 {
+                        sum += (-(d as f32)).exp();
+                    }
+                }
+                if sum == 0.0 {
+                    return (lo, likely.1);
+                }
+                (lo - f64::from(sum.ln_1p()), likely.1)
             }
         }
     }

@@ -119,9 +119,16 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
 }
 
 fn nearest_centre(p: &Feature, centres: &[Feature]) -> u8 {
-    let mut best = (f64::INFINITY, 0u8);
+    let mut best = (f32::INFINITY, 0u8);
+    let with_depth = has_depth(p);
     for (j, c) in centres.iter().enumerate() {
-        let d = dist2(p, c);
+        // f32 is plenty to pick the nearest centre; depth counts when both have it.
+        let (a, b, e) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+        let mut d = a * a + b * b + e * e;
+        if with_depth && has_depth(c) {
+            let z = p[3] - c[3];
+            d += z * z;
+        }
         if d < best.0 {
             best = (d, j as u8);
         }
