@@ -1,0 +1,347 @@
+//! Serial chains: joints given by standard or modified Denavit-Hartenberg
+//! parameters or by an origin and an axis (the URDF form), limits, base and tool;
+//! forward kinematics of every link and the geometric Jacobian.
+//!
+//! Every link is `pre * motion(q) * post`: standard DH (`Rz(theta + offset)
+//! Tz(d) Tx(a) Rx(alpha)`) has the motion first, modified DH (Craig: `Rx(alpha)
+//! Tx(a) Rz(theta + offset) Tz(d)`) and the axis form have it last. The joint's
+//! axis in the base frame is the rotation of everything before its motion applied
+//! to its local axis, which gives the Jacobian's columns directly.
+
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
+
+use crate::error::{Error, Result};
+
+/// Revolute or prismatic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JointKind {
+    /// Rotates about its axis (radians).
+    Revolute,
+    /// Slides along its axis (metres).
+    Prismatic,
+}
+
+/// Where a joint sits in its link.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Standard DH: `Rz(theta + offset) Tz(d) Tx(a) Rx(alpha)`. A prismatic joint
+    /// adds q to `d` (theta = offset).
+    Dh {
+        /// Offset along z.
+        d: f64,
+        /// Length along x.
+        a: f64,
+        /// Twist about x.
+        alpha: f64,
+        /// Added to the joint value.
+        offset: f64,
+    },
+    /// Modified (Craig) DH: `Rx(alpha) Tx(a) Rz(theta + offset) Tz(d)`.
+    ModifiedDh {
+        /// Offset along z.
+        d: f64,
+        /// Length along x (a_{i-1}).
+        a: f64,
+        /// Twist about x (alpha_{i-1}).
+        alpha: f64,
+        /// Added to the joint value.
+        offset: f64,
+    },
+    /// URDF form: `origin * motion(q about/along axis)`.
+    Axis {
+        /// The joint frame in its parent link.
+        origin: Isometry3<f64>,
+        /// Unit axis in the joint frame.
+        axis: Vector3<f64>,
+    },
+}
+
+/// One joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Name.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Geometry.
+    pub geometry: Geometry,
+    /// Limits `(min, max)`, radians or metres.
+    pub limits: (f64, f64),
+}
+
+/// A rigid transform kept as a rotation matrix and a translation: cheaper to
+/// chain than quaternions in the inner loops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Frame {
+    pub(crate) r: Matrix3<f64>,
+    pub(crate) p: Vector3<f64>,
+}
+
+impl Frame {
+    pub(crate) const IDENTITY: Self = Self { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), p: Vector3::new(0.0, 0.0, 0.0) };
+
+    #[inline]
+    pub(crate) fn mul(&self, o: &Self) -> Self {
+        Self { r: self.r * o.r, p: self.r * o.p + self.p }
+    }
+
+    pub(crate) fn from_isometry(i: &Isometry3<f64>) -> Self {
+        Self { r: *i.rotation.to_rotation_matrix().matrix(), p: i.translation.vector }
+    }
+
+    pub(crate) fn to_isometry(self) -> Isometry3<f64> {
+        let rot = nalgebra::Rotation3::from_matrix_unchecked(self.r);
+        Isometry3::from_parts(Translation3::from(self.p), UnitQuaternion::from_rotation_matrix(&rot))
+    }
+
+    /// `Rz(theta) Tz(d) Tx(a) Rx(alpha)`.
+    #[inline]
+    fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Self {
+        let (st, ct) = theta.sin_cos();
+        let (sa, ca) = alpha.sin_cos();
+        Self {
+            r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
+            p: Vector3::new(a * ct, a * st, d),
+        }
+    }
+
+    /// `Rx(alpha) Tx(a)`.
+    #[inline]
+    fn rx_tx(alpha: f64, a: f64) -> Self {
+        let (sa, ca) = alpha.sin_cos();
+        Self { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca), p: Vector3::new(a, 0.0, 0.0) }
+    }
+
+    /// `Rz(theta) Tz(d)`.
+    #[inline]
+    fn rz_tz(theta: f64, d: f64) -> Self {
+        let (st, ct) = theta.sin_cos();
+        Self { r: Matrix3::new(ct, -st, 0.0, st, ct, 0.0, 0.0, 0.0, 1.0), p: Vector3::new(0.0, 0.0, d) }
+    }
+
+    /// Rotation by `angle` about unit `axis` (Rodrigues).
+    #[inline]
+    fn rotation(axis: &Vector3<f64>, angle: f64) -> Self {
+        let (s, c) = angle.sin_cos();
+        let (x, y, z) = (axis.x, axis.y, axis.z);
+        let t = 1.0 - c;
+        Self {
+            r: Matrix3::new(
+                t * x * x + c,
+                t * x * y - s * z,
+                t * x * z + s * y,
+                t * x * y + s * z,
+                t * y * y + c,
+                t * y * z - s * x,
+                t * x * z - s * y,
+                t * y * z + s * x,
+                t * z * z + c,
+            ),
+            p: Vector3::zeros(),
+        }
+    }
+}
+
+/// A serial arm: immutable, `Send + Sync`, no hidden state.
+///
+/// ```
+/// use kinematics::SerialChain;
+/// let arm = SerialChain::eod5();
+/// // The paper's grasp configuration reaches its grasp point within 6 mm per axis.
+/// let q = [15.0f64, -43.4, 75.6, -30.0, 0.0].map(f64::to_radians);
+/// let p = arm.fk(&q)?.translation.vector;
+/// assert!((p - nalgebra::Vector3::new(1.02, 0.27, 0.12)).amax() < 0.006);
+/// # Ok::<(), kinematics::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SerialChain {
+    name: String,
+    joints: Vec<Joint>,
+    base: Frame,
+    tool: Frame,
+}
+
+/// Largest number of joints a chain may have (stack buffers in the solvers).
+pub const MAX_JOINTS: usize = 16;
+
+impl SerialChain {
+    /// A chain from its joints, base and tool transforms.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] for no joints, more than [`MAX_JOINTS`], a
+    /// non-finite parameter, inverted limits or a zero axis.
+    pub fn new(name: impl Into<String>, joints: Vec<Joint>, base: Isometry3<f64>, tool: Isometry3<f64>) -> Result<Self> {
+        let bad = |reason: String| Err(Error::InvalidModel { reason });
+        if joints.is_empty() || joints.len() > MAX_JOINTS {
+            return bad(format!("{} joints (1..={MAX_JOINTS} allowed)", joints.len()));
+        }
+        let mut joints = joints;
+        for j in &mut joints {
+            let (lo, hi) = j.limits;
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return bad(format!("joint {}: limits [{lo}, {hi}]", j.name));
+            }
+            let finite = match &mut j.geometry {
+                Geometry::Dh { d, a, alpha, offset } | Geometry::ModifiedDh { d, a, alpha, offset } => {
+                    [*d, *a, *alpha, *offset].iter().all(|v| v.is_finite())
+                }
+                Geometry::Axis { origin, axis } => {
+                    let n = axis.norm();
+                    if !(n > 1e-12) || !n.is_finite() {
+                        return bad(format!("joint {}: zero axis", j.name));
+                    }
+                    *axis /= n;
+                    origin.translation.vector.iter().all(|v| v.is_finite())
+                }
+            };
+            if !finite {
+                return bad(format!("joint {}: non-finite geometry", j.name));
+            }
+        }
+        Ok(Self { name: name.into(), joints, base: Frame::from_isometry(&base), tool: Frame::from_isometry(&tool) })
+    }
+
+    /// The chain's name.
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The joints.
+    #[must_use]
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// The number of joints.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Checks a joint vector's length and finiteness.
+    ///
+    /// # Errors
+    /// [`Error::JointCount`], [`Error::NotFinite`].
+    pub fn check(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.joints.len() {
+            return Err(Error::JointCount { expected: self.joints.len(), found: q.len() });
+        }
+        if q.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NotFinite { what: "a joint value" });
+        }
+        Ok(())
+    }
+
+    /// Checks that every joint value is within its limits.
+    ///
+    /// # Errors
+    /// As [`SerialChain::check`], and [`Error::JointLimit`].
+    pub fn check_limits(&self, q: &[f64]) -> Result<()> {
+        self.check(q)?;
+        for (j, &v) in self.joints.iter().zip(q) {
+            if v < j.limits.0 || v > j.limits.1 {
+                return Err(Error::JointLimit { joint: j.name.clone(), value: v, min: j.limits.0, max: j.limits.1 });
+            }
+        }
+        Ok(())
+    }
+
+    /// Walks the chain: calls `visit(i, axis_in_base, origin_in_base, kind)` for
+    /// each joint (the frame just before its motion) and returns the tool frame.
+    #[inline]
+    pub(crate) fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vector3<f64>, Vector3<f64>, JointKind)) -> Frame {
+        let mut t = self.base;
+        for (i, (j, &qi)) in self.joints.iter().zip(q).enumerate() {
+            match &j.geometry {
+                Geometry::Dh { d, a, alpha, offset } => {
+                    visit(i, t.r.column(2).into(), t.p, j.kind);
+                    let (theta, dd) = match j.kind {
+                        JointKind::Revolute => (qi + offset, *d),
+                        JointKind::Prismatic => (*offset, d + qi),
+                    };
+                    t = t.mul(&Frame::dh(theta, dd, *a, *alpha));
+                }
+                Geometry::ModifiedDh { d, a, alpha, offset } => {
+                    t = t.mul(&Frame::rx_tx(*alpha, *a));
+                    visit(i, t.r.column(2).into(), t.p, j.kind);
+                    let (theta, dd) = match j.kind {
+                        JointKind::Revolute => (qi + offset, *d),
+                        JointKind::Prismatic => (*offset, d + qi),
+                    };
+                    t = t.mul(&Frame::rz_tz(theta, dd));
+                }
+                Geometry::Axis { origin, axis } => {
+                    t = t.mul(&Frame::from_isometry(origin));
+                    visit(i, t.r * axis, t.p, j.kind);
+                    let m = match j.kind {
+                        JointKind::Revolute => Frame::rotation(axis, qi),
+                        JointKind::Prismatic => Frame { r: Matrix3::identity(), p: axis * qi },
+                    };
+                    t = t.mul(&m);
+                }
+            }
+        }
+        t.mul(&self.tool)
+    }
+
+    /// The tool frame without checks (for solvers that checked once).
+    #[inline]
+    pub(crate) fn fk_frame(&self, q: &[f64]) -> Frame {
+        self.walk(q, |_, _, _, _| {})
+    }
+
+    /// The tool pose in the base frame: `base * prod links * tool`.
+    ///
+    /// # Errors
+    /// [`Error::JointCount`], [`Error::NotFinite`].
+    pub fn fk(&self, q: &[f64]) -> Result<Isometry3<f64>> {
+        self.check(q)?;
+        Ok(self.fk_frame(q).to_isometry())
+    }
+
+    /// The frame of every link (after joint i's motion and its link), then the
+    /// tool: `dof + 1` poses.
+    ///
+    /// # Errors
+    /// As [`SerialChain::fk`].
+    pub fn fk_all(&self, q: &[f64]) -> Result<Vec<Isometry3<f64>>> {
+        self.check(q)?;
+        let mut out = Vec::with_capacity(self.dof() + 1);
+        for i in 1..=self.dof() {
+            let sub = Self { name: String::new(), joints: self.joints[..i].to_vec(), base: self.base, tool: Frame::IDENTITY };
+            out.push(sub.fk_frame(&q[..i]).to_isometry());
+        }
+        out.push(self.fk_frame(q).to_isometry());
+        Ok(out)
+    }
+
+    /// Fills `j` (6 x dof: linear velocity rows, then angular) with the geometric
+    /// Jacobian at the tool point, in the base frame; returns the tool frame.
+    #[inline]
+    pub(crate) fn jacobian_frame(&self, q: &[f64], j: &mut [[f64; 6]; MAX_JOINTS]) -> Frame {
+        let mut axes = [(Vector3::zeros(), Vector3::zeros(), JointKind::Revolute); MAX_JOINTS];
+        let tool = self.walk(q, |i, z, o, k| axes[i] = (z, o, k));
+        for (i, col) in j.iter_mut().enumerate().take(self.dof()) {
+            let (z, o, k) = axes[i];
+            let (lin, ang) = match k {
+                JointKind::Revolute => (z.cross(&(tool.p - o)), z),
+                JointKind::Prismatic => (z, Vector3::zeros()),
+            };
+            *col = [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z];
+        }
+        tool
+    }
+
+    /// The geometric Jacobian at the tool point in the base frame: 6 x dof, rows
+    /// (vx, vy, vz, wx, wy, wz).
+    ///
+    /// # Errors
+    /// As [`SerialChain::fk`].
+    pub fn jacobian(&self, q: &[f64]) -> Result<Matrix6xX<f64>> {
+        self.check(q)?;
+        let mut cols = [[0.0; 6]; MAX_JOINTS];
+        self.jacobian_frame(q, &mut cols);
+        Ok(Matrix6xX::from_fn(self.dof(), |r, c| cols[c][r]))
+    }
+}

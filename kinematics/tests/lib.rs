@@ -1,0 +1,146 @@
+//! Kinematics: FK against the paper, Jacobians against finite differences, IK
+//! round trips on every shipped model (closed form and numeric).
+
+use kinematics::{Arm, EOD5_LIMITS, Error, IkMode, IkOptions, SerialChain, ToolAxis, eod5_ik, eod5_ik_nearest};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+fn arms() -> Vec<Arm> {
+    let text = include_str!("data/arms.json");
+    let v: serde_json::Value = serde_json::from_str(text).unwrap();
+    ["puma560", "ur5", "panda", "eod5"].iter().map(|k| Arm::from_json(&v[k]).unwrap()).collect()
+}
+
+fn within_limits(arm: &SerialChain, u: &[f64]) -> Vec<f64> {
+    arm.joints()
+        .iter()
+        .zip(u)
+        .map(|(j, &t)| {
+            let (lo, hi) = (j.limits.0.max(-3.0), j.limits.1.min(3.0));
+            lo + (hi - lo) * t
+        })
+        .collect()
+}
+
+#[test]
+fn paper_angles_reach_the_paper_points() {
+    let arm = SerialChain::eod5();
+    for (deg, point) in [([15.0, -43.4, 75.6, -30.0, 0.0], [1.02, 0.27, 0.12]), ([14.8, -49.5, 77.3, -30.0, 0.0], [1.02, 0.27, 0.22])] {
+        let q = deg.map(f64::to_radians);
+        let p = arm.fk(&q).unwrap().translation.vector;
+        let d = (p - Vector3::from(point)).amax();
+        assert!(d < 0.006, "{deg:?}: {p:?} is {d} m (largest coordinate) from {point:?}");
+    }
+    // The json model is the same arm.
+    let json = &arms()[3];
+    assert!(json.chain.is_eod5());
+    assert_eq!(json.mode, IkMode::PositionAndAxis(ToolAxis::Z));
+}
+
+#[test]
+fn paper_points_give_the_paper_angles() {
+    // P and E approached straight down; the closed form's nearest solution to
+    // the paper's angles is within a few degrees of them (the model reproduces
+    // the paper's points only within 6 mm).
+    let down = Vector3::new(0.0, 0.0, -1.0);
+    for (point, deg) in [([1.02, 0.27, 0.22], [14.8, -49.5, 77.3, -30.0, 0.0]), ([1.02, 0.27, 0.12], [15.0, -43.4, 75.6, -30.0, 0.0])] {
+        let seed = deg.map(f64::to_radians);
+        let q = eod5_ik_nearest(&Vector3::from(point), &down, &seed, &EOD5_LIMITS).unwrap();
+        for (a, b) in q.iter().zip(&seed) {
+            assert!((a - b).abs().to_degrees() < 3.5, "{:?} vs {deg:?}", q.map(f64::to_degrees));
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    let arm = SerialChain::eod5();
+    assert!(matches!(arm.fk(&[0.0; 4]), Err(Error::JointCount { expected: 5, found: 4 })));
+    assert!(matches!(arm.fk(&[f64::NAN; 5]), Err(Error::NotFinite { .. })));
+    assert!(matches!(arm.check_limits(&[0.0, 1.0, 0.0, 0.0, 0.0]), Err(Error::JointLimit { .. })));
+    let far = nalgebra::Isometry3::translation(5.0, 0.0, 0.0);
+    let mut opts = IkOptions::default();
+    opts.restarts = 3;
+    match arm.ik(&far, &[0.0; 5], IkMode::Position, &opts) {
+        Err(Error::Unreachable { best, position_error, .. }) => {
+            assert_eq!(best.len(), 5);
+            assert!(position_error > 3.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    let nan = nalgebra::Isometry3::translation(f64::NAN, 0.0, 0.0);
+    assert!(matches!(arm.ik(&nan, &[0.0; 5], IkMode::Position, &opts), Err(Error::NotFinite { .. })));
+    assert!(eod5_ik(&Vector3::new(5.0, 0.0, 0.0), &Vector3::new(0.0, 0.0, -1.0), 0.0, &EOD5_LIMITS).is_empty());
+    assert!(eod5_ik(&Vector3::new(0.5, 0.0, 0.2), &Vector3::zeros(), 0.0, &EOD5_LIMITS).is_empty());
+    let bad = serde_json::json!({"joints": [{"type": "spherical"}]});
+    assert!(matches!(Arm::from_json(&bad), Err(Error::Json(_))));
+    let bad = serde_json::json!({"dof": 3, "joints": [{"type": "revolute"}]});
+    assert!(matches!(Arm::from_json(&bad), Err(Error::Json(_))));
+    let bad = serde_json::json!({"joints": [{"type": "revolute", "qlim": [1.0, -1.0]}]});
+    assert!(matches!(Arm::from_json(&bad), Err(Error::InvalidModel { .. })));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn jacobians_agree_with_finite_differences(u in prop::collection::vec(0.0f64..1.0, 7)) {
+        for arm in arms() {
+            let c = &arm.chain;
+            let q = within_limits(c, &u[..c.dof()]);
+            let j = c.jacobian(&q).unwrap();
+            let t0 = c.fk(&q).unwrap();
+            let h = 1e-6;
+            for k in 0..c.dof() {
+                let mut qp = q.clone();
+                qp[k] += h;
+                let t1 = c.fk(&qp).unwrap();
+                let dv = (t1.translation.vector - t0.translation.vector) / h;
+                let dw = (t1.rotation * t0.rotation.inverse()).scaled_axis() / h;
+                for r in 0..3 {
+                    prop_assert!((j[(r, k)] - dv[r]).abs() < 1e-5, "{} lin {r},{k}", c.name());
+                    prop_assert!((j[(r + 3, k)] - dw[r]).abs() < 1e-5, "{} ang {r},{k}", c.name());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn eod5_closed_form_round_trip(u in prop::collection::vec(0.0f64..1.0, 5)) {
+        let arm = SerialChain::eod5();
+        let q: Vec<f64> = EOD5_LIMITS.iter().zip(&u).map(|(l, t)| l.0 + (l.1 - l.0) * t).collect();
+        let t = arm.fk(&q).unwrap();
+        let p = t.translation.vector;
+        let a = t.rotation * Vector3::z();
+        let sols = eod5_ik(&p, &a, q[4], &EOD5_LIMITS);
+        prop_assert!(sols.iter().any(|s| s.iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-9)), "{q:?} not in {sols:?}");
+        for s in &sols {
+            let ts = arm.fk(s).unwrap();
+            prop_assert!((ts.translation.vector - p).norm() < 1e-9);
+            prop_assert!((ts.rotation * Vector3::z() - a).norm() < 1e-9);
+            prop_assert!(arm.check_limits(s).is_ok());
+        }
+    }
+
+    #[test]
+    fn numeric_ik_round_trip(u in prop::collection::vec(0.0f64..1.0, 7), s in prop::collection::vec(0.0f64..1.0, 7)) {
+        for arm in arms() {
+            let c = &arm.chain;
+            let q = within_limits(c, &u[..c.dof()]);
+            let seed = within_limits(c, &s[..c.dof()]);
+            let target = c.fk(&q).unwrap();
+            let opts = IkOptions::default().with_tolerance(1e-9, 1e-9);
+            let sol = c.ik(&target, &seed, arm.mode, &opts).unwrap();
+            let got = c.fk(&sol.q).unwrap();
+            prop_assert!((got.translation.vector - target.translation.vector).norm() <= 1e-9, "{}", c.name());
+            prop_assert!(c.check_limits(&sol.q).is_ok());
+            match arm.mode {
+                IkMode::Pose => {
+                    let r = got.rotation.to_rotation_matrix().inverse() * target.rotation.to_rotation_matrix();
+                    prop_assert!(kinematics::log_rotation(r.matrix()).norm() <= 1e-8);
+                }
+                _ => prop_assert!((got.rotation * Vector3::z() - target.rotation * Vector3::z()).norm() <= 1e-8),
+            }
+        }
+    }
+}
