@@ -31,6 +31,8 @@ enum Command {
     Maxflow(cmd::maxflow::Args),
     /// Segment the object in a box with GrabCut (colour, or colour + depth).
     Segment(cmd::segment::Args),
+    /// Solve a batch of inverse-kinematics targets.
+    Ik(cmd::ik::Args),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -38,6 +40,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Threshold(args) => cmd::threshold::run(&args),
         Command::Maxflow(args) => cmd::maxflow::run(&args),
         Command::Segment(args) => cmd::segment::run(&args),
+        Command::Ik(args) => cmd::ik::run(&args),
     }
 }
 

@@ -112,13 +112,6 @@ impl Frame {
         Self { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca), p: Vector3::new(a, 0.0, 0.0) }
     }
 
-    /// `Rz(theta) Tz(d)`.
-    #[inline]
-    fn rz_tz(theta: f64, d: f64) -> Self {
-        let (st, ct) = theta.sin_cos();
-        Self { r: Matrix3::new(ct, -st, 0.0, st, ct, 0.0, 0.0, 0.0, 1.0), p: Vector3::new(0.0, 0.0, d) }
-    }
-
     /// Rotation by `angle` about unit `axis` (Rodrigues).
     #[inline]
     fn rotation(axis: &Vector3<f64>, angle: f64) -> Self {
@@ -142,6 +135,76 @@ impl Frame {
     }
 }
 
+/// A joint prepared for evaluation: `pre * motion(q) * post`, with the fixed
+/// parts (and their sines and cosines) computed once.
+#[derive(Debug, Clone, PartialEq)]
+struct Link {
+    pre: Option<Frame>,
+    /// Motion axis in the joint frame (`None`: the local z axis, the DH case).
+    axis: Option<Vector3<f64>>,
+    /// Constant added to the joint value (revolute), or the fixed angle
+    /// (prismatic, DH forms).
+    offset: f64,
+    /// Fixed translation along the motion axis before the motion (DH `d`).
+    d: f64,
+    post: Option<Frame>,
+    kind: JointKind,
+}
+
+impl Link {
+    fn new(j: &Joint) -> Self {
+        let keep = |f: Frame| (f != Frame::IDENTITY).then_some(f);
+        match &j.geometry {
+            Geometry::Dh { d, a, alpha, offset } => {
+                Self { pre: None, axis: None, offset: *offset, d: *d, post: keep(Frame::dh(0.0, 0.0, *a, *alpha)), kind: j.kind }
+            }
+            Geometry::ModifiedDh { d, a, alpha, offset } => {
+                Self { pre: keep(Frame::rx_tx(*alpha, *a)), axis: None, offset: *offset, d: *d, post: None, kind: j.kind }
+            }
+            Geometry::Axis { origin, axis } => Self {
+                pre: keep(Frame::from_isometry(origin)),
+                axis: Some(*axis),
+                offset: 0.0,
+                d: 0.0,
+                post: None,
+                kind: j.kind,
+            },
+        }
+    }
+
+    /// `t * motion(q)`, in place.
+    #[inline]
+    fn apply_motion(&self, t: &mut Frame, q: f64) {
+        match self.axis {
+            None => {
+                // Rz(theta) Tz(d): mixes the first two columns, then moves along z.
+                let (theta, d) = match self.kind {
+                    JointKind::Revolute => (q + self.offset, self.d),
+                    JointKind::Prismatic => (self.offset, self.d + q),
+                };
+                if theta != 0.0 {
+                    let (s, c) = theta.sin_cos();
+                    let c0: Vector3<f64> = t.r.column(0).into();
+                    let c1: Vector3<f64> = t.r.column(1).into();
+                    t.r.set_column(0, &(c0 * c + c1 * s));
+                    t.r.set_column(1, &(c1 * c - c0 * s));
+                }
+                if d != 0.0 {
+                    let z: Vector3<f64> = t.r.column(2).into();
+                    t.p += z * d;
+                }
+            }
+            Some(axis) => {
+                let m = match self.kind {
+                    JointKind::Revolute => Frame::rotation(&axis, q),
+                    JointKind::Prismatic => Frame { r: Matrix3::identity(), p: axis * q },
+                };
+                *t = t.mul(&m);
+            }
+        }
+    }
+}
+
 /// A serial arm: immutable, `Send + Sync`, no hidden state.
 ///
 /// ```
@@ -157,6 +220,7 @@ impl Frame {
 pub struct SerialChain {
     name: String,
     joints: Vec<Joint>,
+    links: Vec<Link>,
     base: Frame,
     tool: Frame,
 }
@@ -198,7 +262,8 @@ impl SerialChain {
                 return bad(format!("joint {}: non-finite geometry", j.name));
             }
         }
-        Ok(Self { name: name.into(), joints, base: Frame::from_isometry(&base), tool: Frame::from_isometry(&tool) })
+        let links = joints.iter().map(Link::new).collect();
+        Ok(Self { name: name.into(), joints, links, base: Frame::from_isometry(&base), tool: Frame::from_isometry(&tool) })
     }
 
     /// The chain's name.
@@ -252,34 +317,18 @@ impl SerialChain {
     #[inline]
     pub(crate) fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vector3<f64>, Vector3<f64>, JointKind)) -> Frame {
         let mut t = self.base;
-        for (i, (j, &qi)) in self.joints.iter().zip(q).enumerate() {
-            match &j.geometry {
-                Geometry::Dh { d, a, alpha, offset } => {
-                    visit(i, t.r.column(2).into(), t.p, j.kind);
-                    let (theta, dd) = match j.kind {
-                        JointKind::Revolute => (qi + offset, *d),
-                        JointKind::Prismatic => (*offset, d + qi),
-                    };
-                    t = t.mul(&Frame::dh(theta, dd, *a, *alpha));
-                }
-                Geometry::ModifiedDh { d, a, alpha, offset } => {
-                    t = t.mul(&Frame::rx_tx(*alpha, *a));
-                    visit(i, t.r.column(2).into(), t.p, j.kind);
-                    let (theta, dd) = match j.kind {
-                        JointKind::Revolute => (qi + offset, *d),
-                        JointKind::Prismatic => (*offset, d + qi),
-                    };
-                    t = t.mul(&Frame::rz_tz(theta, dd));
-                }
-                Geometry::Axis { origin, axis } => {
-                    t = t.mul(&Frame::from_isometry(origin));
-                    visit(i, t.r * axis, t.p, j.kind);
-                    let m = match j.kind {
-                        JointKind::Revolute => Frame::rotation(axis, qi),
-                        JointKind::Prismatic => Frame { r: Matrix3::identity(), p: axis * qi },
-                    };
-                    t = t.mul(&m);
-                }
+        for (i, (l, &qi)) in self.links.iter().zip(q).enumerate() {
+            if let Some(pre) = &l.pre {
+                t = t.mul(pre);
+            }
+            let axis = match l.axis {
+                None => t.r.column(2).into(),
+                Some(a) => t.r * a,
+            };
+            visit(i, axis, t.p, l.kind);
+            l.apply_motion(&mut t, qi);
+            if let Some(post) = &l.post {
+                t = t.mul(post);
             }
         }
         t.mul(&self.tool)
@@ -309,7 +358,13 @@ impl SerialChain {
         self.check(q)?;
         let mut out = Vec::with_capacity(self.dof() + 1);
         for i in 1..=self.dof() {
-            let sub = Self { name: String::new(), joints: self.joints[..i].to_vec(), base: self.base, tool: Frame::IDENTITY };
+            let sub = Self {
+                name: String::new(),
+                joints: self.joints[..i].to_vec(),
+                links: self.links[..i].to_vec(),
+                base: self.base,
+                tool: Frame::IDENTITY,
+            };
             out.push(sub.fk_frame(&q[..i]).to_isometry());
         }
         out.push(self.fk_frame(q).to_isometry());

@@ -60,7 +60,7 @@ pub struct IkOptions {
     pub position_tolerance: f64,
     /// Orientation tolerance, radians (1e-9).
     pub orientation_tolerance: f64,
-    /// Steps per attempt (100).
+    /// Steps per attempt (30).
     pub max_iterations: usize,
     /// Random restarts after the attempt from the seed (100).
     pub restarts: usize,
@@ -70,7 +70,7 @@ pub struct IkOptions {
 
 impl Default for IkOptions {
     fn default() -> Self {
-        Self { position_tolerance: 1e-9, orientation_tolerance: 1e-9, max_iterations: 100, restarts: 100, seed: 0 }
+        Self { position_tolerance: 1e-9, orientation_tolerance: 1e-9, max_iterations: 15, restarts: 100, seed: 0 }
     }
 }
 
@@ -187,6 +187,9 @@ fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
     true
 }
 
+/// Damping past which an attempt is given up as stuck (a restart is cheaper).
+const MAX_DAMPING: f64 = 1e3;
+
 struct Attempt {
     q: [f64; MAX_JOINTS],
     iterations: usize,
@@ -248,7 +251,7 @@ impl SerialChain {
                 }
             }
             let mut accepted = false;
-            while lambda < 1e9 {
+            while lambda < MAX_DAMPING {
                 let mut a = jjt;
                 for (i, row) in a.iter_mut().enumerate().take(m) {
                     row[i] += lambda;
@@ -278,7 +281,7 @@ impl SerialChain {
                     let _ = (p2, o2);
                     break;
                 }
-                lambda *= 4.0;
+                lambda *= 10.0;
             }
             if !accepted {
                 // No step lowers the error: a local minimum (or a limit).

@@ -55,6 +55,16 @@ pub struct Arm {
     pub mode: IkMode,
 }
 
+/// Reads a 4x4 row-major rigid transform (as arm.json's `base` and the IK
+/// targets' `T`); `null` is the identity.
+///
+/// # Errors
+/// [`Error::Json`] if it is not a 4x4 list of finite numbers with a rotation part
+/// and a last row `[0, 0, 0, 1]`.
+pub fn pose_from_json(v: &Value) -> Result<Isometry3<f64>> {
+    transform(Some(v), "pose")
+}
+
 impl Arm {
     /// Parses an arm.json object.
     ///

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub(crate) mod ik;
 pub(crate) mod maxflow;
 pub(crate) mod segment;
 pub(crate) mod threshold;
