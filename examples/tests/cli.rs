@@ -329,3 +329,90 @@ fn maxflow_bad_files_exit_2_with_the_line() {
         "missing.max",
     );
 }
+
+#[test]
+fn ik_solves_a_targets_file() {
+    let arm = r#"{"name": "eod5", "dof": 5, "convention": "standard", "ik_mode": "position+approach", "approach_axis": "z",
+      "joints": [
+        {"name": "waist", "type": "revolute", "d": 0.4, "a": 0.0, "alpha": -1.5707963267948966, "qlim": [-2.967, 2.967]},
+        {"name": "big_arm", "type": "revolute", "d": 0.0, "a": 0.65, "alpha": 0.0, "qlim": [-2.618, 0.5236]},
+        {"name": "middle_arm", "type": "revolute", "d": 0.0, "a": 0.7, "alpha": 0.0, "qlim": [-0.1745, 2.967]},
+        {"name": "small_arm", "type": "revolute", "d": 0.0, "a": 0.0, "alpha": -1.5707963267948966, "qlim": [-2.094, 2.094]},
+        {"name": "wrist", "type": "revolute", "d": 0.35, "a": 0.0, "alpha": 0.0, "qlim": [-3.1416, 3.1416]}]}"#;
+    // E = (1.02, 0.27, 0.12) approached straight down (tool z = -z), and a point out of reach.
+    let targets = format!(
+        r#"{{"version": 1, "arm_name": "eod5", "arm": {arm}, "mode": "position+approach", "tolerance": {{"pos_m": 1e-6, "ori_rad": 1e-6}},
+        "targets": [{{"id": 0, "T": [[1,0,0,1.02],[0,-1,0,0.27],[0,0,-1,0.12],[0,0,0,1]], "q_seed": [0.26, -0.76, 1.32, -0.52, 0]}},
+                    {{"id": 1, "T": [[1,0,0,5.0],[0,-1,0,0],[0,0,-1,0],[0,0,0,1]], "q_seed": [0, 0, 0, 0, 0]}}]}}"#
+    );
+    let input = tmp("targets.json");
+    std::fs::write(&input, targets).unwrap();
+    let output = tmp("solutions.json");
+    let o = grasp(&[
+        "ik",
+        "--input",
+        input.to_str().unwrap(),
+        "--output",
+        output.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols.len(), 2);
+    let q: Vec<f64> = sols[0]["q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    // Near the paper's (15.0, -43.4, 75.6, -30.0, 0) degrees.
+    let paper = [15.0f64, -43.4, 75.6, -30.0, 0.0];
+    for (a, b) in q.iter().zip(paper) {
+        assert!((a.to_degrees() - b).abs() < 3.5, "{q:?}");
+    }
+    assert!(sols[1]["q"].is_null());
+    assert!(sols[0]["time_us"].as_f64().unwrap() >= 0.0);
+}
+
+#[test]
+fn ik_bad_files_exit_2() {
+    let f = tmp("bad-targets.json");
+    std::fs::write(&f, "{ not json").unwrap();
+    let out = tmp("never-solutions.json");
+    assert_error(
+        &grasp(&[
+            "ik",
+            "--input",
+            f.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ]),
+        2,
+        "not JSON",
+    );
+    std::fs::write(&f, r#"{"arm": {"joints": [{"type": "revolute"}]}, "targets": [{"id": 0, "T": [[1,0,0,0]], "q_seed": [0]}]}"#).unwrap();
+    assert_error(
+        &grasp(&[
+            "ik",
+            "--input",
+            f.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ]),
+        2,
+        "4x4",
+    );
+    std::fs::write(&f, r#"{"arm": {"joints": [{"type": "revolute"}]}, "targets": [{"id": 0, "T": null, "q_seed": [0, 1]}]}"#).unwrap();
+    assert_error(
+        &grasp(&[
+            "ik",
+            "--input",
+            f.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ]),
+        2,
+        "expected 1 joint values",
+    );
+}

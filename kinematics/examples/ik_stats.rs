@@ -22,8 +22,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut restarts, mut iters, mut fails) = (Vec::new(), Vec::new(), 0);
     let t0 = std::time::Instant::now();
     for _ in 0..n {
-        let q: Vec<f64> = c.joints().iter().map(|j| j.limits.0 + (j.limits.1 - j.limits.0) * rnd()).collect();
-        let s: Vec<f64> = c.joints().iter().map(|j| j.limits.0 + (j.limits.1 - j.limits.0) * rnd()).collect();
+        let q: Vec<f64> = c
+            .joints()
+            .iter()
+            .map(|j| j.limits.0 + (j.limits.1 - j.limits.0) * rnd())
+            .collect();
+        let s: Vec<f64> = c
+            .joints()
+            .iter()
+            .map(|j| j.limits.0 + (j.limits.1 - j.limits.0) * rnd())
+            .collect();
         let t = c.fk(&q)?;
         match c.ik(&t, &s, arm.mode, &opts) {
             Ok(sol) => {

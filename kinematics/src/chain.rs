@@ -78,20 +78,32 @@ pub(crate) struct Frame {
 }
 
 impl Frame {
-    pub(crate) const IDENTITY: Self = Self { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), p: Vector3::new(0.0, 0.0, 0.0) };
+    pub(crate) const IDENTITY: Self = Self {
+        r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        p: Vector3::new(0.0, 0.0, 0.0),
+    };
 
     #[inline]
     pub(crate) fn mul(&self, o: &Self) -> Self {
-        Self { r: self.r * o.r, p: self.r * o.p + self.p }
+        Self {
+            r: self.r * o.r,
+            p: self.r * o.p + self.p,
+        }
     }
 
     pub(crate) fn from_isometry(i: &Isometry3<f64>) -> Self {
-        Self { r: *i.rotation.to_rotation_matrix().matrix(), p: i.translation.vector }
+        Self {
+            r: *i.rotation.to_rotation_matrix().matrix(),
+            p: i.translation.vector,
+        }
     }
 
     pub(crate) fn to_isometry(self) -> Isometry3<f64> {
         let rot = nalgebra::Rotation3::from_matrix_unchecked(self.r);
-        Isometry3::from_parts(Translation3::from(self.p), UnitQuaternion::from_rotation_matrix(&rot))
+        Isometry3::from_parts(
+            Translation3::from(self.p),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        )
     }
 
     /// `Rz(theta) Tz(d) Tx(a) Rx(alpha)`.
@@ -109,7 +121,10 @@ impl Frame {
     #[inline]
     fn rx_tx(alpha: f64, a: f64) -> Self {
         let (sa, ca) = alpha.sin_cos();
-        Self { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca), p: Vector3::new(a, 0.0, 0.0) }
+        Self {
+            r: Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca),
+            p: Vector3::new(a, 0.0, 0.0),
+        }
     }
 
     /// Rotation by `angle` about unit `axis` (Rodrigues).
@@ -155,12 +170,32 @@ impl Link {
     fn new(j: &Joint) -> Self {
         let keep = |f: Frame| (f != Frame::IDENTITY).then_some(f);
         match &j.geometry {
-            Geometry::Dh { d, a, alpha, offset } => {
-                Self { pre: None, axis: None, offset: *offset, d: *d, post: keep(Frame::dh(0.0, 0.0, *a, *alpha)), kind: j.kind }
-            }
-            Geometry::ModifiedDh { d, a, alpha, offset } => {
-                Self { pre: keep(Frame::rx_tx(*alpha, *a)), axis: None, offset: *offset, d: *d, post: None, kind: j.kind }
-            }
+            Geometry::Dh {
+                d,
+                a,
+                alpha,
+                offset,
+            } => Self {
+                pre: None,
+                axis: None,
+                offset: *offset,
+                d: *d,
+                post: keep(Frame::dh(0.0, 0.0, *a, *alpha)),
+                kind: j.kind,
+            },
+            Geometry::ModifiedDh {
+                d,
+                a,
+                alpha,
+                offset,
+            } => Self {
+                pre: keep(Frame::rx_tx(*alpha, *a)),
+                axis: None,
+                offset: *offset,
+                d: *d,
+                post: None,
+                kind: j.kind,
+            },
             Geometry::Axis { origin, axis } => Self {
                 pre: keep(Frame::from_isometry(origin)),
                 axis: Some(*axis),
@@ -197,7 +232,10 @@ impl Link {
             Some(axis) => {
                 let m = match self.kind {
                     JointKind::Revolute => Frame::rotation(&axis, q),
-                    JointKind::Prismatic => Frame { r: Matrix3::identity(), p: axis * q },
+                    JointKind::Prismatic => Frame {
+                        r: Matrix3::identity(),
+                        p: axis * q,
+                    },
                 };
                 *t = t.mul(&m);
             }
@@ -234,10 +272,18 @@ impl SerialChain {
     /// # Errors
     /// [`Error::InvalidModel`] for no joints, more than [`MAX_JOINTS`], a
     /// non-finite parameter, inverted limits or a zero axis.
-    pub fn new(name: impl Into<String>, joints: Vec<Joint>, base: Isometry3<f64>, tool: Isometry3<f64>) -> Result<Self> {
+    pub fn new(
+        name: impl Into<String>,
+        joints: Vec<Joint>,
+        base: Isometry3<f64>,
+        tool: Isometry3<f64>,
+    ) -> Result<Self> {
         let bad = |reason: String| Err(Error::InvalidModel { reason });
         if joints.is_empty() || joints.len() > MAX_JOINTS {
-            return bad(format!("{} joints (1..={MAX_JOINTS} allowed)", joints.len()));
+            return bad(format!(
+                "{} joints (1..={MAX_JOINTS} allowed)",
+                joints.len()
+            ));
         }
         let mut joints = joints;
         for j in &mut joints {
@@ -246,12 +292,21 @@ impl SerialChain {
                 return bad(format!("joint {}: limits [{lo}, {hi}]", j.name));
             }
             let finite = match &mut j.geometry {
-                Geometry::Dh { d, a, alpha, offset } | Geometry::ModifiedDh { d, a, alpha, offset } => {
-                    [*d, *a, *alpha, *offset].iter().all(|v| v.is_finite())
+                Geometry::Dh {
+                    d,
+                    a,
+                    alpha,
+                    offset,
                 }
+                | Geometry::ModifiedDh {
+                    d,
+                    a,
+                    alpha,
+                    offset,
+                } => [*d, *a, *alpha, *offset].iter().all(|v| v.is_finite()),
                 Geometry::Axis { origin, axis } => {
                     let n = axis.norm();
-                    if !(n > 1e-12) || !n.is_finite() {
+                    if n.is_nan() || n <= 1e-12 || !n.is_finite() {
                         return bad(format!("joint {}: zero axis", j.name));
                     }
                     *axis /= n;
@@ -263,7 +318,13 @@ impl SerialChain {
             }
         }
         let links = joints.iter().map(Link::new).collect();
-        Ok(Self { name: name.into(), joints, links, base: Frame::from_isometry(&base), tool: Frame::from_isometry(&tool) })
+        Ok(Self {
+            name: name.into(),
+            joints,
+            links,
+            base: Frame::from_isometry(&base),
+            tool: Frame::from_isometry(&tool),
+        })
     }
 
     /// The chain's name.
@@ -290,10 +351,15 @@ impl SerialChain {
     /// [`Error::JointCount`], [`Error::NotFinite`].
     pub fn check(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.joints.len() {
-            return Err(Error::JointCount { expected: self.joints.len(), found: q.len() });
+            return Err(Error::JointCount {
+                expected: self.joints.len(),
+                found: q.len(),
+            });
         }
         if q.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NotFinite { what: "a joint value" });
+            return Err(Error::NotFinite {
+                what: "a joint value",
+            });
         }
         Ok(())
     }
@@ -306,7 +372,12 @@ impl SerialChain {
         self.check(q)?;
         for (j, &v) in self.joints.iter().zip(q) {
             if v < j.limits.0 || v > j.limits.1 {
-                return Err(Error::JointLimit { joint: j.name.clone(), value: v, min: j.limits.0, max: j.limits.1 });
+                return Err(Error::JointLimit {
+                    joint: j.name.clone(),
+                    value: v,
+                    min: j.limits.0,
+                    max: j.limits.1,
+                });
             }
         }
         Ok(())
@@ -315,7 +386,11 @@ impl SerialChain {
     /// Walks the chain: calls `visit(i, axis_in_base, origin_in_base, kind)` for
     /// each joint (the frame just before its motion) and returns the tool frame.
     #[inline]
-    pub(crate) fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, Vector3<f64>, Vector3<f64>, JointKind)) -> Frame {
+    pub(crate) fn walk(
+        &self,
+        q: &[f64],
+        mut visit: impl FnMut(usize, Vector3<f64>, Vector3<f64>, JointKind),
+    ) -> Frame {
         let mut t = self.base;
         for (i, (l, &qi)) in self.links.iter().zip(q).enumerate() {
             if let Some(pre) = &l.pre {

@@ -29,7 +29,7 @@ pub const LIMITS: [(f64, f64); 5] = [
     (-2.6179938779914944, 0.5235987755982988),
     (-0.17453292519943295, 2.9670597283903604),
     (-2.0943951023931953, 2.0943951023931953),
-    (-3.141592653589793, 3.141592653589793),
+    (-std::f64::consts::PI, std::f64::consts::PI),
 ];
 
 impl SerialChain {
@@ -38,7 +38,13 @@ impl SerialChain {
     pub fn eod5() -> Self {
         use std::f64::consts::FRAC_PI_2;
         let names = ["waist", "big_arm", "middle_arm", "small_arm", "wrist"];
-        let dh = [(D1, 0.0, -FRAC_PI_2), (0.0, A2, 0.0), (0.0, A3, 0.0), (0.0, 0.0, -FRAC_PI_2), (D5, 0.0, 0.0)];
+        let dh = [
+            (D1, 0.0, -FRAC_PI_2),
+            (0.0, A2, 0.0),
+            (0.0, A3, 0.0),
+            (0.0, 0.0, -FRAC_PI_2),
+            (D5, 0.0, 0.0),
+        ];
         let joints = names
             .iter()
             .zip(dh)
@@ -46,12 +52,22 @@ impl SerialChain {
             .map(|((name, (d, a, alpha)), limits)| Joint {
                 name: (*name).to_owned(),
                 kind: JointKind::Revolute,
-                geometry: Geometry::Dh { d, a, alpha, offset: 0.0 },
+                geometry: Geometry::Dh {
+                    d,
+                    a,
+                    alpha,
+                    offset: 0.0,
+                },
                 limits,
             })
             .collect();
-        Self::new("eod5", joints, nalgebra::Isometry3::identity(), nalgebra::Isometry3::identity())
-            .expect("the eod5 model is valid")
+        Self::new(
+            "eod5",
+            joints,
+            nalgebra::Isometry3::identity(),
+            nalgebra::Isometry3::identity(),
+        )
+        .expect("the eod5 model is valid")
     }
 
     /// Whether this chain has the eod5 geometry (so [`eod5_ik`] applies), whatever
@@ -60,8 +76,13 @@ impl SerialChain {
     pub fn is_eod5(&self) -> bool {
         let e = Self::eod5();
         self.dof() == 5
-            && self.joints().iter().zip(e.joints()).all(|(a, b)| a.kind == b.kind && a.geometry == b.geometry)
-            && self.fk_frame(&[0.1, -0.2, 0.3, -0.4, 0.5]) == e.fk_frame(&[0.1, -0.2, 0.3, -0.4, 0.5])
+            && self
+                .joints()
+                .iter()
+                .zip(e.joints())
+                .all(|(a, b)| a.kind == b.kind && a.geometry == b.geometry)
+            && self.fk_frame(&[0.1, -0.2, 0.3, -0.4, 0.5])
+                == e.fk_frame(&[0.1, -0.2, 0.3, -0.4, 0.5])
     }
 }
 
@@ -96,10 +117,15 @@ fn fit_limits(a: f64, (lo, hi): (f64, f64)) -> Option<f64> {
 /// # Ok::<(), kinematics::Error>(())
 /// ```
 #[must_use]
-pub fn eod5_ik(position: &Vector3<f64>, approach: &Vector3<f64>, wrist: f64, limits: &[(f64, f64); 5]) -> Vec<[f64; 5]> {
+pub fn eod5_ik(
+    position: &Vector3<f64>,
+    approach: &Vector3<f64>,
+    wrist: f64,
+    limits: &[(f64, f64); 5],
+) -> Vec<[f64; 5]> {
     let mut out = Vec::with_capacity(4);
     let an = approach.norm();
-    if !(an > 1e-12) || !position.iter().all(|v| v.is_finite()) || !wrist.is_finite() {
+    if an.is_nan() || an <= 1e-12 || !position.iter().all(|v| v.is_finite()) || !wrist.is_finite() {
         return out;
     }
     let a = approach / an;
@@ -110,7 +136,11 @@ pub fn eod5_ik(position: &Vector3<f64>, approach: &Vector3<f64>, wrist: f64, lim
         [t, t + std::f64::consts::PI]
     } else {
         // Wrist point on the waist axis: the plane is the approach's.
-        let t = if a.x.hypot(a.y) > 1e-12 { a.y.atan2(a.x) } else { 0.0 };
+        let t = if a.x.hypot(a.y) > 1e-12 {
+            a.y.atan2(a.x)
+        } else {
+            0.0
+        };
         [t, t + std::f64::consts::PI]
     };
     for q1 in base_angles {
@@ -133,10 +163,17 @@ pub fn eod5_ik(position: &Vector3<f64>, approach: &Vector3<f64>, wrist: f64, lim
             let big_t = (-a.dot(&radial)).atan2(-a.z);
             let q4 = big_t - q2 - q3;
             let q = [q1, q2, q3, q4, wrist];
-            let fitted: Option<Vec<f64>> = q.iter().zip(limits).map(|(&v, &l)| fit_limits(v, l)).collect();
+            let fitted: Option<Vec<f64>> = q
+                .iter()
+                .zip(limits)
+                .map(|(&v, &l)| fit_limits(v, l))
+                .collect();
             if let Some(f) = fitted {
                 let s = [f[0], f[1], f[2], f[3], f[4]];
-                if !out.iter().any(|o: &[f64; 5]| o.iter().zip(&s).all(|(x, y)| (x - y).abs() < 1e-12)) {
+                if !out
+                    .iter()
+                    .any(|o: &[f64; 5]| o.iter().zip(&s).all(|(x, y)| (x - y).abs() < 1e-12))
+                {
                     out.push(s);
                 }
             }
@@ -151,10 +188,22 @@ pub fn eod5_ik(position: &Vector3<f64>, approach: &Vector3<f64>, wrist: f64, lim
 /// The [`eod5_ik`] solution nearest to `seed` (Euclidean in joint space), with
 /// the wrist roll taken from the seed (clamped to its limits).
 #[must_use]
-pub fn eod5_ik_nearest(position: &Vector3<f64>, approach: &Vector3<f64>, seed: &[f64; 5], limits: &[(f64, f64); 5]) -> Option<[f64; 5]> {
+pub fn eod5_ik_nearest(
+    position: &Vector3<f64>,
+    approach: &Vector3<f64>,
+    seed: &[f64; 5],
+    limits: &[(f64, f64); 5],
+) -> Option<[f64; 5]> {
     let wrist = seed[4].clamp(limits[4].0, limits[4].1);
-    eod5_ik(position, approach, wrist, limits).into_iter().min_by(|x, y| {
-        let d = |q: &[f64; 5]| q.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
-        d(x).total_cmp(&d(y))
-    })
+    eod5_ik(position, approach, wrist, limits)
+        .into_iter()
+        .min_by(|x, y| {
+            let d = |q: &[f64; 5]| {
+                q.iter()
+                    .zip(seed)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+            };
+            d(x).total_cmp(&d(y))
+        })
 }

@@ -38,7 +38,9 @@ pub enum Error {
     },
     /// The target cannot be reached: the closest configuration found, and how far
     /// it is (metres for position, radians for orientation).
-    #[error("target not reached: best position error {position_error:.3e} m, orientation error {orientation_error:.3e} rad after {restarts} restarts")]
+    #[error(
+        "target not reached: best position error {position_error:.3e} m, orientation error {orientation_error:.3e} rad after {restarts} restarts"
+    )]
     Unreachable {
         /// The closest configuration found.
         best: Vec<f64>,

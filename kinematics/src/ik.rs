@@ -60,7 +60,7 @@ pub struct IkOptions {
     pub position_tolerance: f64,
     /// Orientation tolerance, radians (1e-9).
     pub orientation_tolerance: f64,
-    /// Steps per attempt (30).
+    /// Steps per attempt (20).
     pub max_iterations: usize,
     /// Random restarts after the attempt from the seed (100).
     pub restarts: usize,
@@ -70,7 +70,13 @@ pub struct IkOptions {
 
 impl Default for IkOptions {
     fn default() -> Self {
-        Self { position_tolerance: 1e-9, orientation_tolerance: 1e-9, max_iterations: 15, restarts: 100, seed: 0 }
+        Self {
+            position_tolerance: 1e-9,
+            orientation_tolerance: 1e-9,
+            max_iterations: 20,
+            restarts: 100,
+            seed: 0,
+        }
     }
 }
 
@@ -106,7 +112,11 @@ pub struct IkSolution {
 /// vanishes, nalgebra's eigen-based form is used.
 #[must_use]
 pub fn log_rotation(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
-    let v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
     let s = v.norm();
     let c = (r.trace() - 1.0) * 0.5;
     if s > 1e-6 || c > 0.0 {
@@ -120,7 +130,11 @@ pub fn log_rotation(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
 /// The task error of a tool frame: up to 6 rows, and (position, orientation)
 /// norms.
 #[inline]
-fn task_error(frame: &Frame, target: &Frame, mode: IkMode) -> ([f64; 6], usize, f64, f64, [Vector3<f64>; 2]) {
+fn task_error(
+    frame: &Frame,
+    target: &Frame,
+    mode: IkMode,
+) -> ([f64; 6], usize, f64, f64, [Vector3<f64>; 2]) {
     let dp = target.p - frame.p;
     let mut e = [dp.x, dp.y, dp.z, 0.0, 0.0, 0.0];
     let none = [Vector3::zeros(), Vector3::zeros()];
@@ -140,10 +154,20 @@ fn task_error(frame: &Frame, target: &Frame, mode: IkMode) -> ([f64; 6], usize, 
             let c = a.cross(&b);
             let angle = c.norm().atan2(a.dot(&b));
             // Two unit vectors perpendicular to the current axis.
-            let helper = if a.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+            let helper = if a.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
             let u1 = a.cross(&helper).normalize();
             let u2 = a.cross(&u1);
-            let w = if c.norm() > 1e-300 { c * (angle / c.norm()) } else if angle > 1.0 { u1 * angle } else { Vector3::zeros() };
+            let w = if c.norm() > 1e-300 {
+                c * (angle / c.norm())
+            } else if angle > 1.0 {
+                u1 * angle
+            } else {
+                Vector3::zeros()
+            };
             e[3] = u1.dot(&w);
             e[4] = u2.dot(&w);
             (e, 5, dp.norm(), angle, [u1, u2])
@@ -153,6 +177,7 @@ fn task_error(frame: &Frame, target: &Frame, mode: IkMode) -> ([f64; 6], usize, 
 
 /// Solves `a y = b` for symmetric positive definite `a` (m <= 6) by Cholesky.
 #[inline]
+#[allow(clippy::needless_range_loop)] // triangular index loops read best as such
 fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
     for i in 0..m {
         for j in 0..=i {
@@ -216,10 +241,17 @@ impl SerialChain {
         let (mut e, mut m, mut pos, mut ori, mut basis) = task_error(&frame, target, mode);
         let mut cost: f64 = e[..m].iter().map(|v| v * v).sum();
         let mut lambda = 1e-3;
-        let done = |pos: f64, ori: f64| pos <= opt.position_tolerance && ori <= opt.orientation_tolerance;
+        let done =
+            |pos: f64, ori: f64| pos <= opt.position_tolerance && ori <= opt.orientation_tolerance;
         for it in 0..opt.max_iterations {
             if done(pos, ori) {
-                return Attempt { q, iterations: it, pos, ori, converged: true };
+                return Attempt {
+                    q,
+                    iterations: it,
+                    pos,
+                    ori,
+                    converged: true,
+                };
             }
             // Task-space rows of the Jacobian for this mode.
             let mut rows = [[0.0; MAX_JOINTS]; 6];
@@ -242,15 +274,20 @@ impl SerialChain {
                     }
                 }
             }
-            let mut jjt = [[0.0; 6]; 6];
-            for a in 0..m {
-                for b in 0..=a {
-                    let s: f64 = (0..n).map(|c| rows[a][c] * rows[b][c]).sum();
-                    jjt[a][b] = s;
-                    jjt[b][a] = s;
+            let gram = |rows: &[[f64; MAX_JOINTS]; 6]| {
+                let mut jjt = [[0.0; 6]; 6];
+                for a in 0..m {
+                    for b in 0..=a {
+                        let s: f64 = (0..n).map(|c| rows[a][c] * rows[b][c]).sum();
+                        jjt[a][b] = s;
+                        jjt[b][a] = s;
+                    }
                 }
-            }
+                jjt
+            };
+            let mut jjt = gram(&rows);
             let mut accepted = false;
+            let mut blocked = false;
             while lambda < MAX_DAMPING {
                 let mut a = jjt;
                 for (i, row) in a.iter_mut().enumerate().take(m) {
@@ -264,6 +301,26 @@ impl SerialChain {
                 let mut trial = q;
                 for c in 0..n {
                     trial[c] += (0..m).map(|r| rows[r][c] * y[r]).sum::<f64>();
+                }
+                // A joint at its limit that the step pushes further out takes no
+                // part: drop its column and solve again (an active set), instead
+                // of letting the clamp spoil the step of the others.
+                if !blocked {
+                    let mut any = false;
+                    for (c, j) in self.joints().iter().enumerate() {
+                        let (lo, hi) = j.limits;
+                        if (q[c] <= lo && trial[c] < lo) || (q[c] >= hi && trial[c] > hi) {
+                            for row in rows.iter_mut().take(m) {
+                                row[c] = 0.0;
+                            }
+                            any = true;
+                        }
+                    }
+                    if any {
+                        blocked = true;
+                        jjt = gram(&rows);
+                        continue;
+                    }
                 }
                 self.clamp(&mut trial[..n]);
                 let f = self.fk_frame(&trial[..n]);
@@ -285,10 +342,22 @@ impl SerialChain {
             }
             if !accepted {
                 // No step lowers the error: a local minimum (or a limit).
-                return Attempt { q, iterations: it, pos, ori, converged: done(pos, ori) };
+                return Attempt {
+                    q,
+                    iterations: it,
+                    pos,
+                    ori,
+                    converged: done(pos, ori),
+                };
             }
         }
-        Attempt { q, iterations: opt.max_iterations, pos, ori, converged: done(pos, ori) }
+        Attempt {
+            q,
+            iterations: opt.max_iterations,
+            pos,
+            ori,
+            converged: done(pos, ori),
+        }
     }
 
     /// Inverse kinematics from a seed: tries the seed, then random configurations
@@ -309,11 +378,19 @@ impl SerialChain {
     /// [`Error::JointCount`] / [`Error::NotFinite`] for a bad seed or target;
     /// [`Error::Unreachable`] with the closest configuration found when no attempt
     /// meets the tolerances.
-    pub fn ik(&self, target: &Isometry3<f64>, seed: &[f64], mode: IkMode, options: &IkOptions) -> Result<IkSolution> {
+    pub fn ik(
+        &self,
+        target: &Isometry3<f64>,
+        seed: &[f64],
+        mode: IkMode,
+        options: &IkOptions,
+    ) -> Result<IkSolution> {
         self.check(seed)?;
         let t = Frame::from_isometry(target);
         if t.p.iter().chain(t.r.iter()).any(|v| !v.is_finite()) {
-            return Err(Error::NotFinite { what: "the target pose" });
+            return Err(Error::NotFinite {
+                what: "the target pose",
+            });
         }
         let n = self.dof();
         let mut rng = crate::rng::SplitMix64::new(options.seed);
@@ -323,7 +400,10 @@ impl SerialChain {
         for r in 0..=options.restarts {
             if r > 0 {
                 for (s, j) in start.iter_mut().zip(self.joints()) {
-                    let (lo, hi) = (j.limits.0.max(-std::f64::consts::PI * 2.0), j.limits.1.min(std::f64::consts::PI * 2.0));
+                    let (lo, hi) = (
+                        j.limits.0.max(-std::f64::consts::PI * 2.0),
+                        j.limits.1.min(std::f64::consts::PI * 2.0),
+                    );
                     *s = lo + (hi - lo) * rng.next_f64();
                 }
             }
@@ -342,6 +422,11 @@ impl SerialChain {
             }
         }
         let b = best.expect("at least one attempt");
-        Err(Error::Unreachable { best: b.q[..n].to_vec(), position_error: b.pos, orientation_error: b.ori, restarts: options.restarts })
+        Err(Error::Unreachable {
+            best: b.q[..n].to_vec(),
+            position_error: b.pos,
+            orientation_error: b.ori,
+            restarts: options.restarts,
+        })
     }
 }

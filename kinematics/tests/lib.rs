@@ -1,14 +1,19 @@
 //! Kinematics: FK against the paper, Jacobians against finite differences, IK
 //! round trips on every shipped model (closed form and numeric).
 
-use kinematics::{Arm, EOD5_LIMITS, Error, IkMode, IkOptions, SerialChain, ToolAxis, eod5_ik, eod5_ik_nearest};
+use kinematics::{
+    Arm, EOD5_LIMITS, Error, IkMode, IkOptions, SerialChain, ToolAxis, eod5_ik, eod5_ik_nearest,
+};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
 fn arms() -> Vec<Arm> {
     let text = include_str!("data/arms.json");
     let v: serde_json::Value = serde_json::from_str(text).unwrap();
-    ["puma560", "ur5", "panda", "eod5"].iter().map(|k| Arm::from_json(&v[k]).unwrap()).collect()
+    ["puma560", "ur5", "panda", "eod5"]
+        .iter()
+        .map(|k| Arm::from_json(&v[k]).unwrap())
+        .collect()
 }
 
 fn within_limits(arm: &SerialChain, u: &[f64]) -> Vec<f64> {
@@ -25,11 +30,17 @@ fn within_limits(arm: &SerialChain, u: &[f64]) -> Vec<f64> {
 #[test]
 fn paper_angles_reach_the_paper_points() {
     let arm = SerialChain::eod5();
-    for (deg, point) in [([15.0, -43.4, 75.6, -30.0, 0.0], [1.02, 0.27, 0.12]), ([14.8, -49.5, 77.3, -30.0, 0.0], [1.02, 0.27, 0.22])] {
+    for (deg, point) in [
+        ([15.0, -43.4, 75.6, -30.0, 0.0], [1.02, 0.27, 0.12]),
+        ([14.8, -49.5, 77.3, -30.0, 0.0], [1.02, 0.27, 0.22]),
+    ] {
         let q = deg.map(f64::to_radians);
         let p = arm.fk(&q).unwrap().translation.vector;
         let d = (p - Vector3::from(point)).amax();
-        assert!(d < 0.006, "{deg:?}: {p:?} is {d} m (largest coordinate) from {point:?}");
+        assert!(
+            d < 0.006,
+            "{deg:?}: {p:?} is {d} m (largest coordinate) from {point:?}"
+        );
     }
     // The json model is the same arm.
     let json = &arms()[3];
@@ -43,11 +54,18 @@ fn paper_points_give_the_paper_angles() {
     // the paper's angles is within a few degrees of them (the model reproduces
     // the paper's points only within 6 mm).
     let down = Vector3::new(0.0, 0.0, -1.0);
-    for (point, deg) in [([1.02, 0.27, 0.22], [14.8, -49.5, 77.3, -30.0, 0.0]), ([1.02, 0.27, 0.12], [15.0, -43.4, 75.6, -30.0, 0.0])] {
+    for (point, deg) in [
+        ([1.02, 0.27, 0.22], [14.8, -49.5, 77.3, -30.0, 0.0]),
+        ([1.02, 0.27, 0.12], [15.0, -43.4, 75.6, -30.0, 0.0]),
+    ] {
         let seed = deg.map(f64::to_radians);
         let q = eod5_ik_nearest(&Vector3::from(point), &down, &seed, &EOD5_LIMITS).unwrap();
         for (a, b) in q.iter().zip(&seed) {
-            assert!((a - b).abs().to_degrees() < 3.5, "{:?} vs {deg:?}", q.map(f64::to_degrees));
+            assert!(
+                (a - b).abs().to_degrees() < 3.5,
+                "{:?} vs {deg:?}",
+                q.map(f64::to_degrees)
+            );
         }
     }
 }
@@ -55,29 +73,67 @@ fn paper_points_give_the_paper_angles() {
 #[test]
 fn bad_input_is_a_typed_error() {
     let arm = SerialChain::eod5();
-    assert!(matches!(arm.fk(&[0.0; 4]), Err(Error::JointCount { expected: 5, found: 4 })));
-    assert!(matches!(arm.fk(&[f64::NAN; 5]), Err(Error::NotFinite { .. })));
-    assert!(matches!(arm.check_limits(&[0.0, 1.0, 0.0, 0.0, 0.0]), Err(Error::JointLimit { .. })));
+    assert!(matches!(
+        arm.fk(&[0.0; 4]),
+        Err(Error::JointCount {
+            expected: 5,
+            found: 4
+        })
+    ));
+    assert!(matches!(
+        arm.fk(&[f64::NAN; 5]),
+        Err(Error::NotFinite { .. })
+    ));
+    assert!(matches!(
+        arm.check_limits(&[0.0, 1.0, 0.0, 0.0, 0.0]),
+        Err(Error::JointLimit { .. })
+    ));
     let far = nalgebra::Isometry3::translation(5.0, 0.0, 0.0);
     let mut opts = IkOptions::default();
     opts.restarts = 3;
     match arm.ik(&far, &[0.0; 5], IkMode::Position, &opts) {
-        Err(Error::Unreachable { best, position_error, .. }) => {
+        Err(Error::Unreachable {
+            best,
+            position_error,
+            ..
+        }) => {
             assert_eq!(best.len(), 5);
             assert!(position_error > 3.0);
         }
         other => panic!("{other:?}"),
     }
     let nan = nalgebra::Isometry3::translation(f64::NAN, 0.0, 0.0);
-    assert!(matches!(arm.ik(&nan, &[0.0; 5], IkMode::Position, &opts), Err(Error::NotFinite { .. })));
-    assert!(eod5_ik(&Vector3::new(5.0, 0.0, 0.0), &Vector3::new(0.0, 0.0, -1.0), 0.0, &EOD5_LIMITS).is_empty());
-    assert!(eod5_ik(&Vector3::new(0.5, 0.0, 0.2), &Vector3::zeros(), 0.0, &EOD5_LIMITS).is_empty());
+    assert!(matches!(
+        arm.ik(&nan, &[0.0; 5], IkMode::Position, &opts),
+        Err(Error::NotFinite { .. })
+    ));
+    assert!(
+        eod5_ik(
+            &Vector3::new(5.0, 0.0, 0.0),
+            &Vector3::new(0.0, 0.0, -1.0),
+            0.0,
+            &EOD5_LIMITS
+        )
+        .is_empty()
+    );
+    assert!(
+        eod5_ik(
+            &Vector3::new(0.5, 0.0, 0.2),
+            &Vector3::zeros(),
+            0.0,
+            &EOD5_LIMITS
+        )
+        .is_empty()
+    );
     let bad = serde_json::json!({"joints": [{"type": "spherical"}]});
     assert!(matches!(Arm::from_json(&bad), Err(Error::Json(_))));
     let bad = serde_json::json!({"dof": 3, "joints": [{"type": "revolute"}]});
     assert!(matches!(Arm::from_json(&bad), Err(Error::Json(_))));
     let bad = serde_json::json!({"joints": [{"type": "revolute", "qlim": [1.0, -1.0]}]});
-    assert!(matches!(Arm::from_json(&bad), Err(Error::InvalidModel { .. })));
+    assert!(matches!(
+        Arm::from_json(&bad),
+        Err(Error::InvalidModel { .. })
+    ));
 }
 
 proptest! {

@@ -29,8 +29,11 @@ fn bad(msg: impl Into<String>) -> CliError {
 pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let text = std::fs::read_to_string(&args.input)
         .map_err(|e| bad(format!("cannot read {}: {e}", args.input.display())))?;
-    let doc: Value = serde_json::from_str(&text).map_err(|e| bad(format!("{}: not JSON: {e}", args.input.display())))?;
-    let arm_v = doc.get("arm").ok_or_else(|| bad("targets file has no \"arm\""))?;
+    let doc: Value = serde_json::from_str(&text)
+        .map_err(|e| bad(format!("{}: not JSON: {e}", args.input.display())))?;
+    let arm_v = doc
+        .get("arm")
+        .ok_or_else(|| bad("targets file has no \"arm\""))?;
     let arm = Arm::from_json(arm_v).map_err(|e| bad(e.to_string()))?;
     let mode = match doc.get("mode").and_then(Value::as_str) {
         None => arm.mode,
@@ -43,14 +46,21 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         Some(other) => return Err(bad(format!("unknown \"mode\" {other:?}"))),
     };
     let tol = doc.get("tolerance");
-    let num = |k: &str, d: f64| tol.and_then(|t| t.get(k)).and_then(Value::as_f64).unwrap_or(d);
+    let num = |k: &str, d: f64| {
+        tol.and_then(|t| t.get(k))
+            .and_then(Value::as_f64)
+            .unwrap_or(d)
+    };
     // A tenth of the asked tolerance, so a checker's own FK agrees with ours.
     let (pos_tol, ori_tol) = (num("pos_m", 1e-6) * 0.1, num("ori_rad", 1e-6) * 0.1);
     if !(pos_tol > 0.0 && ori_tol > 0.0) {
         return Err(bad("tolerances must be positive"));
     }
     let opts = IkOptions::default().with_tolerance(pos_tol, ori_tol);
-    let targets = doc.get("targets").and_then(Value::as_array).ok_or_else(|| bad("targets file has no \"targets\" list"))?;
+    let targets = doc
+        .get("targets")
+        .and_then(Value::as_array)
+        .ok_or_else(|| bad("targets file has no \"targets\" list"))?;
     let chain = &arm.chain;
     let closed_form = chain.is_eod5() && mode == IkMode::PositionAndAxis(ToolAxis::Z);
     let limits: Vec<(f64, f64)> = chain.joints().iter().map(|j| j.limits).collect();
@@ -58,18 +68,27 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let mut times = Vec::with_capacity(targets.len());
     for (k, t) in targets.iter().enumerate() {
         let id = t.get("id").cloned().unwrap_or(json!(k));
-        let pose = pose_from_json(t.get("T").unwrap_or(&Value::Null)).map_err(|e| bad(format!("target {id}: {e}")))?;
+        let pose = pose_from_json(t.get("T").unwrap_or(&Value::Null))
+            .map_err(|e| bad(format!("target {id}: {e}")))?;
         let seed: Vec<f64> = match t.get("q_seed").and_then(Value::as_array) {
             Some(s) => s.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect(),
             None => vec![0.0; chain.dof()],
         };
-        chain.check(&seed).map_err(|e| bad(format!("target {id}: q_seed: {e}")))?;
+        chain
+            .check(&seed)
+            .map_err(|e| bad(format!("target {id}: q_seed: {e}")))?;
         let start = Instant::now();
         let q: Option<Vec<f64>> = if closed_form {
             let lim: [(f64, f64); 5] = std::array::from_fn(|i| limits[i]);
             let s5 = [seed[0], seed[1], seed[2], seed[3], seed[4]];
             let _ = EOD5_LIMITS;
-            eod5_ik_nearest(&pose.translation.vector, &(pose.rotation * Vector3::z()), &s5, &lim).map(|q| q.to_vec())
+            eod5_ik_nearest(
+                &pose.translation.vector,
+                &(pose.rotation * Vector3::z()),
+                &s5,
+                &lim,
+            )
+            .map(|q| q.to_vec())
         } else {
             chain.ik(&pose, &seed, mode, &opts).ok().map(|s| s.q)
         };
@@ -78,12 +97,19 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         out.push(json!({"id": id, "q": q, "time_us": us}));
     }
     let solved = out.iter().filter(|s| !s["q"].is_null()).count();
-    let solver = if closed_form { "boxgrasp-eod5-closed-form" } else { "boxgrasp-lm" };
+    let solver = if closed_form {
+        "boxgrasp-eod5-closed-form"
+    } else {
+        "boxgrasp-lm"
+    };
     let doc = json!({"solver": solver, "solutions": out});
     std::fs::write(&args.output, doc.to_string())
         .map_err(|e| CliError::failure(format!("cannot write {}: {e}", args.output.display())))?;
     times.sort_by(f64::total_cmp);
     let median = times.get(times.len() / 2).copied();
-    println!("{}", json!({"targets": targets.len(), "solved": solved, "median_us": median, "solver": solver}));
+    println!(
+        "{}",
+        json!({"targets": targets.len(), "solved": solved, "median_us": median, "solver": solver})
+    );
     Ok(())
 }
