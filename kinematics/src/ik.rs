@@ -212,6 +212,11 @@ fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
     true
 }
 
+/// An attempt whose squared error has not fallen below `STALL_RATIO` times its
+/// value `STALL_WINDOW` steps ago is given up.
+const STALL_WINDOW: usize = 3;
+const STALL_RATIO: f64 = 0.3;
+
 /// Damping past which an attempt is given up as stuck (a restart is cheaper).
 const MAX_DAMPING: f64 = 1e3;
 
@@ -237,13 +242,28 @@ impl SerialChain {
         q[..n].copy_from_slice(start);
         self.clamp(&mut q[..n]);
         let mut jac = [[0.0; 6]; MAX_JOINTS];
-        let mut frame = self.jacobian_frame(&q[..n], &mut jac);
+        let frame = self.jacobian_frame(&q[..n], &mut jac);
         let (mut e, mut m, mut pos, mut ori, mut basis) = task_error(&frame, target, mode);
         let mut cost: f64 = e[..m].iter().map(|v| v * v).sum();
         let mut lambda = 1e-3;
         let done =
             |pos: f64, ori: f64| pos <= opt.position_tolerance && ori <= opt.orientation_tolerance;
+        let mut history = [f64::INFINITY; STALL_WINDOW];
         for it in 0..opt.max_iterations {
+            // Give up early on an attempt that has stopped converging: a
+            // converging LM attempt shrinks its error many times over within a
+            // few steps; a restart is cheaper than waiting.
+            let old = history[it % STALL_WINDOW];
+            history[it % STALL_WINDOW] = cost;
+            if it >= STALL_WINDOW && cost > STALL_RATIO * old && !done(pos, ori) {
+                return Attempt {
+                    q,
+                    iterations: it,
+                    pos,
+                    ori,
+                    converged: false,
+                };
+            }
             if done(pos, ori) {
                 return Attempt {
                     q,
@@ -323,19 +343,19 @@ impl SerialChain {
                     }
                 }
                 self.clamp(&mut trial[..n]);
-                let f = self.fk_frame(&trial[..n]);
-                let (e2, m2, p2, o2, _) = task_error(&f, target, mode);
-                let c2: f64 = e2[..m2].iter().map(|v| v * v).sum();
+                // The trial's Jacobian comes with its FK at little extra cost, and
+                // is the next step's if the trial is accepted.
+                let mut jac_trial = [[0.0; 6]; MAX_JOINTS];
+                let f = self.jacobian_frame(&trial[..n], &mut jac_trial);
+                let t2 = task_error(&f, target, mode);
+                let c2: f64 = t2.0[..t2.1].iter().map(|v| v * v).sum();
                 if c2 < cost {
                     q = trial;
                     lambda = (lambda * 0.3).max(1e-12);
                     accepted = true;
-                    // Recompute the Jacobian (and basis) at the new point.
-                    frame = self.jacobian_frame(&q[..n], &mut jac);
-                    let t = task_error(&frame, target, mode);
-                    (e, m, pos, ori, basis) = t;
+                    jac = jac_trial;
+                    (e, m, pos, ori, basis) = t2;
                     cost = c2;
-                    let _ = (p2, o2);
                     break;
                 }
                 lambda *= 10.0;
