@@ -7,16 +7,19 @@ use grasp::binarize::image::{self, GrayImage, RgbImage};
 
 use crate::cli_error::CliError;
 
+/// Opens and decodes an image file; `what` names it in messages.
+fn decode(path: &Path, what: &str) -> Result<image::DynamicImage, CliError> {
+    image::ImageReader::open(path)
+        .map_err(|e| CliError::usage(format!("cannot open {what} {}: {e}", path.display())))?
+        .with_guessed_format()
+        .map_err(|e| CliError::usage(format!("cannot read {what} {}: {e}", path.display())))?
+        .decode()
+        .map_err(|e| CliError::usage(format!("cannot decode {what} {}: {e}", path.display())))
+}
+
 /// Reads an 8-bit colour image (PNG or JPEG; grey images are expanded to RGB).
 pub(crate) fn read_rgb(path: &Path) -> Result<RgbImage, CliError> {
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| CliError::usage(format!("cannot open image {}: {e}", path.display())))?
-        .with_guessed_format()
-        .map_err(|e| CliError::usage(format!("cannot read image {}: {e}", path.display())))?;
-    let img = reader
-        .decode()
-        .map_err(|e| CliError::usage(format!("cannot decode image {}: {e}", path.display())))?;
-    Ok(img.to_rgb8())
+    Ok(decode(path, "image")?.to_rgb8())
 }
 
 /// Writes an 8-bit grey PNG.
@@ -48,13 +51,7 @@ pub(crate) fn parse_box(s: &str) -> Result<BoxArg, String> {
 pub(crate) fn read_depth16(
     path: &Path,
 ) -> Result<image::ImageBuffer<image::Luma<u16>, Vec<u16>>, CliError> {
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| CliError::usage(format!("cannot open depth image {}: {e}", path.display())))?
-        .with_guessed_format()
-        .map_err(|e| CliError::usage(format!("cannot read depth image {}: {e}", path.display())))?;
-    let img = reader.decode().map_err(|e| {
-        CliError::usage(format!("cannot decode depth image {}: {e}", path.display()))
-    })?;
+    let img = decode(path, "depth image")?;
     match img {
         image::DynamicImage::ImageLuma16(d) => Ok(d),
         other => Err(CliError::usage(format!(

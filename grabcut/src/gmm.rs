@@ -425,7 +425,7 @@ impl Gmm {
     /// `-ln sum_k pi_k N_k(z)`, the whole mixture's cost (OpenCV's t-link).
     #[must_use]
     pub fn mixture(&self, sample: &Feature) -> f64 {
-        self.mixture_cost(sample)
+        self.cost_and_component(sample, crate::DataTerm::Mixture).0
     }
 
     /// The number of components (empty ones included).
@@ -480,22 +480,6 @@ impl Gmm {
         best
     }
 
-    /// OpenCV's assignment: the k with the highest density N_k(z), weights left out.
-    #[inline]
-    pub(crate) fn most_likely(&self, f: &Feature) -> u8 {
-        let mut best = (f64::INFINITY, 0u8);
-        for (k, g) in self.components.iter().enumerate() {
-            if self.weights[k] <= 0.0 {
-                continue;
-            }
-            let d = g.cost2(f);
-            if d < best.0 {
-                best = (d, k as u8);
-            }
-        }
-        best.1
-    }
-
     /// The region cost of a sample and its component under a data term: the
     /// best component's `D_k` and that `k`, or the mixture's cost and the most
     /// likely `k` (OpenCV's pair), from one evaluation of every component.
@@ -542,22 +526,6 @@ impl Gmm {
                 (lo - f64::from(sum.ln_1p()), likely.1)
             }
         }
-    }
-
-    /// `-ln sum_k pi_k N_k(z)` (OpenCV's t-link), by log-sum-exp.
-    #[inline]
-    pub(crate) fn mixture_cost(&self, f: &Feature) -> f64 {
-        let mut costs = [f64::INFINITY; 16];
-        let mut lo = f64::INFINITY;
-        for k in 0..self.components.len().min(16) {
-            costs[k] = self.component_cost(k, f);
-            lo = lo.min(costs[k]);
-        }
-        if !lo.is_finite() {
-            return lo;
-        }
-        let s: f64 = costs.iter().map(|&c| (lo - c).exp()).sum();
-        lo - s.ln()
     }
 
     /// Fits a mixture from per-component statistics. With `previous`, a component
@@ -672,6 +640,6 @@ mod tests {
         ]);
         let g = Gmm::fit(&[a, b], None, None);
         let z = [5.0, 5.0, 5.0, f32::NAN];
-        assert!(g.mixture_cost(&z) <= g.best(&z).0);
+        assert!(g.mixture(&z) <= g.best(&z).0);
     }
 }

@@ -756,6 +756,7 @@ impl State {
                     continue;
                 }
                 let g = if labels[i].is_foreground() { fg } else { bg };
+                *o = g.cost_and_component(&features[i], data_term).1;
                 let (c, k) = g.cost_and_component(&features[i], data_term);
                 e += c;
                 *o = k;
@@ -771,10 +772,7 @@ impl State {
         for_chunks_mut(&mut self.comp, |start, out| {
             for (o, i) in out.iter_mut().zip(start..) {
                 let g = if labels[i].is_foreground() { fg } else { bg };
-                *o = match data_term {
-                    DataTerm::BestComponent => g.best(&features[i]).1,
-                    DataTerm::Mixture => g.most_likely(&features[i]),
-                };
+                *o = g.cost_and_component(&features[i], data_term).1;
             }
         });
     }
@@ -814,17 +812,19 @@ impl State {
         }
     }
 
-    /// Boundary energy of the pairs with at least one pixel in `b`.
+    /// Boundary energy of the pairs with at least one pixel in `b` (Eq. 4).
     fn boundary_in_box(&self, p: &GrabCutParams, b: Rect) -> f64 {
         let steps = forward_steps(p.neighbourhood);
         let (w, h) = (i64::from(self.width), i64::from(self.height));
         let (x0, y0) = (i64::from(b.x), i64::from(b.y));
         let (x1, y1) = (x0 + i64::from(b.width) - 1, y0 + i64::from(b.height) - 1);
         let inside = |x: i64, y: i64| x >= x0 && x <= x1 && y >= y0 && y <= y1;
-        let rows: Vec<i64> = ((y0 - 1).max(0)..=y1).collect();
-        let parts = map_chunks(rows.len(), |a, bnd| {
+        // Forward steps reach one row down and one column either side: the rows
+        // from y0 - 1 and the columns x0 - 1 ..= x1 + 1 hold every such pair.
+        let first_row = (y0 - 1).max(0);
+        let parts = map_chunks((y1 - first_row + 1) as usize, |a, bnd| {
             let mut e = 0.0;
-            for &y in &rows[a..bnd] {
+            for y in first_row + a as i64..first_row + bnd as i64 {
                 for x in (x0 - 1).max(0)..=(x1 + 1).min(w - 1) {
                     let i = (y * w + x) as usize;
                     let fi = self.labels[i].is_foreground();
@@ -847,27 +847,7 @@ impl State {
 
     /// Boundary term of the current labels over the whole image (Eq. 4).
     fn boundary_energy(&self, p: &GrabCutParams) -> f64 {
-        let steps = forward_steps(p.neighbourhood);
-        let (w, h) = (self.width as i64, self.height as i64);
-        let parts = map_chunks(self.labels.len(), |a, b| {
-            let mut e = 0.0;
-            for i in a..b {
-                let (x, y) = ((i as i64) % w, (i as i64) / w);
-                let fi = self.labels[i].is_foreground();
-                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx < 0 || nx >= w || ny >= h {
-                        continue;
-                    }
-                    let j = (ny * w + nx) as usize;
-                    if fi != self.labels[j].is_foreground() {
-                        e += self.weights[s][i];
-                    }
-                }
-            }
-            e
-        });
-        parts.into_iter().sum()
+        self.boundary_in_box(p, Rect::new(0, 0, self.width, self.height))
     }
 
     /// The graph over the box of free pixels, with its n-links; hard neighbours

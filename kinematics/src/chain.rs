@@ -345,6 +345,11 @@ impl SerialChain {
         self.joints.len()
     }
 
+    /// Whether both chains have the same base and tool transforms.
+    pub(crate) fn has_same_mounting(&self, other: &Self) -> bool {
+        self.base == other.base && self.tool == other.tool
+    }
+
     /// Checks a joint vector's length and finiteness.
     ///
     /// # Errors
@@ -389,7 +394,19 @@ impl SerialChain {
     pub(crate) fn walk(
         &self,
         q: &[f64],
+        visit: impl FnMut(usize, Vector3<f64>, Vector3<f64>, JointKind),
+    ) -> Frame {
+        self.walk_links(q, visit, |_, _| {})
+    }
+
+    /// [`SerialChain::walk`], also calling `link_done(i, frame)` with the frame
+    /// after link i.
+    #[inline]
+    fn walk_links(
+        &self,
+        q: &[f64],
         mut visit: impl FnMut(usize, Vector3<f64>, Vector3<f64>, JointKind),
+        mut link_done: impl FnMut(usize, &Frame),
     ) -> Frame {
         let mut t = self.base;
         for (i, (l, &qi)) in self.links.iter().zip(q).enumerate() {
@@ -405,6 +422,7 @@ impl SerialChain {
             if let Some(post) = &l.post {
                 t = t.mul(post);
             }
+            link_done(i, &t);
         }
         t.mul(&self.tool)
     }
@@ -432,17 +450,8 @@ impl SerialChain {
     pub fn fk_all(&self, q: &[f64]) -> Result<Vec<Isometry3<f64>>> {
         self.check(q)?;
         let mut out = Vec::with_capacity(self.dof() + 1);
-        for i in 1..=self.dof() {
-            let sub = Self {
-                name: String::new(),
-                joints: self.joints[..i].to_vec(),
-                links: self.links[..i].to_vec(),
-                base: self.base,
-                tool: Frame::IDENTITY,
-            };
-            out.push(sub.fk_frame(&q[..i]).to_isometry());
-        }
-        out.push(self.fk_frame(q).to_isometry());
+        let tool = self.walk_links(q, |_, _, _, _| {}, |_, t| out.push(t.to_isometry()));
+        out.push(tool.to_isometry());
         Ok(out)
     }
 

@@ -81,8 +81,7 @@ impl SerialChain {
                 .iter()
                 .zip(e.joints())
                 .all(|(a, b)| a.kind == b.kind && a.geometry == b.geometry)
-            && self.fk_frame(&[0.1, -0.2, 0.3, -0.4, 0.5])
-                == e.fk_frame(&[0.1, -0.2, 0.3, -0.4, 0.5])
+            && self.has_same_mounting(&e)
     }
 }
 

@@ -60,7 +60,7 @@ pub struct IkOptions {
     pub position_tolerance: f64,
     /// Orientation tolerance, radians (1e-9).
     pub orientation_tolerance: f64,
-    /// Steps per attempt (20).
+    /// Steps per attempt at most (100); attempts that stall end sooner.
     pub max_iterations: usize,
     /// Random restarts after the attempt from the seed (100).
     pub restarts: usize,
@@ -73,7 +73,7 @@ impl Default for IkOptions {
         Self {
             position_tolerance: 1e-9,
             orientation_tolerance: 1e-9,
-            max_iterations: 20,
+            max_iterations: 100,
             restarts: 100,
             seed: 0,
         }
@@ -216,6 +216,9 @@ fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
 /// value `STALL_WINDOW` steps ago is given up.
 const STALL_WINDOW: usize = 3;
 const STALL_RATIO: f64 = 0.3;
+/// ... unless it is already this close (metres + radians): near a solution the
+/// steps can be slow (a large damping, a joint at its limit) but they arrive.
+const STALL_FLOOR: f64 = 1e-4;
 
 /// Damping past which an attempt is given up as stuck (a restart is cheaper).
 const MAX_DAMPING: f64 = 1e3;
@@ -255,7 +258,7 @@ impl SerialChain {
             // few steps; a restart is cheaper than waiting.
             let old = history[it % STALL_WINDOW];
             history[it % STALL_WINDOW] = cost;
-            if it >= STALL_WINDOW && cost > STALL_RATIO * old && !done(pos, ori) {
+            if it >= STALL_WINDOW && cost > STALL_RATIO * old && pos + ori > STALL_FLOOR {
                 return Attempt {
                     q,
                     iterations: it,

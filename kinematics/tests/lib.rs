@@ -178,10 +178,10 @@ proptest! {
         }
     }
 
-    // Targets strictly inside the limits: a target reachable only with two joints
-    // pinned at their limits (proptest shrinks towards exactly that) is a known
-    // weakness of the numeric solver, noted in the issue; the closed form covers
-    // eod5 there.
+    // Targets strictly inside the limits: a target reachable only with several
+    // joints pinned at their limits (proptest shrinks towards exactly that) is a
+    // known weakness of the numeric solver (noted in issue #5); the closed form
+    // covers eod5 there.
     #[test]
     fn numeric_ik_round_trip(u in prop::collection::vec(0.02f64..0.98, 7), s in prop::collection::vec(0.0f64..1.0, 7)) {
         for arm in arms() {
@@ -203,4 +203,23 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn fk_all_gives_every_link_then_the_tool() {
+    for arm in arms() {
+        let c = &arm.chain;
+        let q: Vec<f64> = (0..c.dof()).map(|i| 0.1 * (i as f64 + 1.0)).collect();
+        let frames = c.fk_all(&q).unwrap();
+        assert_eq!(frames.len(), c.dof() + 1);
+        let tool = c.fk(&q).unwrap();
+        assert!((frames[c.dof()].translation.vector - tool.translation.vector).norm() < 1e-12);
+        // No tool transform in these models: the last link is the tool frame.
+        assert!((frames[c.dof() - 1].translation.vector - tool.translation.vector).norm() < 1e-12);
+    }
+    // eod5's first link ends on the waist axis, d1 = 0.40 m up.
+    let f = SerialChain::eod5()
+        .fk_all(&[0.3, 0.0, 0.0, 0.0, 0.0])
+        .unwrap();
+    assert!((f[0].translation.vector - Vector3::new(0.0, 0.0, 0.4)).norm() < 1e-12);
 }

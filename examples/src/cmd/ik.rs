@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use kinematics::nalgebra::Vector3;
-use kinematics::{Arm, EOD5_LIMITS, IkMode, IkOptions, ToolAxis, eod5_ik_nearest, pose_from_json};
+use kinematics::{Arm, IkMode, IkOptions, ToolAxis, eod5_ik_nearest, pose_from_json};
 use serde_json::{Value, json};
 
 use crate::cli_error::CliError;
@@ -81,7 +81,6 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         let q: Option<Vec<f64>> = if closed_form {
             let lim: [(f64, f64); 5] = std::array::from_fn(|i| limits[i]);
             let s5 = [seed[0], seed[1], seed[2], seed[3], seed[4]];
-            let _ = EOD5_LIMITS;
             eod5_ik_nearest(
                 &pose.translation.vector,
                 &(pose.rotation * Vector3::z()),

@@ -230,31 +230,33 @@ impl<C: Capacity> Core<C> {
             .ok_or_else(overflow)?;
         // Overflow of the pair sum (the residuals of a pair always add up to it).
         r_a.checked_add(r_s).ok_or_else(overflow)?;
+        // At most one direction can be negative: the pair sums to cap + rev >= 0.
         if r_a < C::ZERO {
-            let d = r_a.neg();
-            r_s = r_s.sub(d);
-            r_a = C::ZERO;
-            self.add_terminal(i, C::ZERO, d.neg())?;
-            self.add_terminal(j, d.neg(), C::ZERO)?;
-            self.flow = C::flow_add(self.flow, d).ok_or(Error::Overflow {
-                what: "the flow",
-                ty: std::any::type_name::<C>(),
-            })?;
+            self.move_edge_excess(i, j, &mut r_a, &mut r_s)?;
         } else if r_s < C::ZERO {
-            let d = r_s.neg();
-            r_a = r_a.sub(d);
-            r_s = C::ZERO;
-            self.add_terminal(j, C::ZERO, d.neg())?;
-            self.add_terminal(i, d.neg(), C::ZERO)?;
-            self.flow = C::flow_add(self.flow, d).ok_or(Error::Overflow {
-                what: "the flow",
-                ty: std::any::type_name::<C>(),
-            })?;
+            self.move_edge_excess(j, i, &mut r_s, &mut r_a)?;
         }
         self.rcap[a as usize] = r_a;
         self.rcap[s as usize] = r_s;
         self.mark(i);
         self.mark(j);
+        Ok(())
+    }
+
+    /// The reparameterisation of [`Core::add_arc_capacity`] for an arc from `u`
+    /// to `v` whose residual `r_uv = -d` went negative: set it to 0, take `d` off
+    /// the reverse residual, put `-d` on u's sink link and v's source link, and
+    /// `+d` on the constant.
+    fn move_edge_excess(&mut self, u: u32, v: u32, r_uv: &mut C, r_vu: &mut C) -> Result<()> {
+        let d = r_uv.neg();
+        *r_vu = r_vu.sub(d);
+        *r_uv = C::ZERO;
+        self.add_terminal(u, C::ZERO, d.neg())?;
+        self.add_terminal(v, d.neg(), C::ZERO)?;
+        self.flow = C::flow_add(self.flow, d).ok_or(Error::Overflow {
+            what: "the flow",
+            ty: std::any::type_name::<C>(),
+        })?;
         Ok(())
     }
 

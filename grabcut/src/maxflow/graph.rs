@@ -5,11 +5,12 @@
 //! sister and its residual. With i32 capacities that is 12 bytes an arc, plus 2 for
 //! the edge-to-arc map and 4 for the edge's original capacities (so an edge can
 //! later be set to new absolute capacities): 18 against BK 3.04's 32. A node takes
-//! 25 bytes plus 8 for its original terminal capacities, against BK's 48.
+//! 24 bytes of search state, 4 for its first arc and 8 for its original terminal
+//! capacities (36 with i32), against BK's 48.
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
-use super::{EdgeId, MaxFlow, NodeId, Segment, check_capacity};
+use super::{EdgeId, MaxFlow, NodeId, Segment, check_capacity, check_edge_pair};
 use crate::error::{Error, Result};
 
 #[derive(Debug, Clone, Default)]
@@ -160,12 +161,7 @@ impl<C: Capacity> Graph<C> {
         if u == v {
             return Err(Error::SelfLoop { node: u64::from(u) });
         }
-        check_capacity(cap, "an edge")?;
-        check_capacity(rev_cap, "an edge")?;
-        cap.checked_add(rev_cap).ok_or(Error::Overflow {
-            what: "an edge's two capacities",
-            ty: std::any::type_name::<C>(),
-        })?;
+        check_edge_pair(cap, rev_cap, "an edge")?;
         let arcs = 2 * (self.original.len() as u64 + 1);
         if arcs > MAX_INDEX {
             return Err(Error::TooLarge {
@@ -257,12 +253,7 @@ impl<C: Capacity> Graph<C> {
     /// [`Error::EdgeOutOfRange`], [`Error::InvalidCapacity`], [`Error::Overflow`].
     pub fn set_edge_capacities(&mut self, edge: EdgeId, cap: C, rev_cap: C) -> Result<()> {
         let e = self.check_edge(edge)?;
-        check_capacity(cap, "an edge")?;
-        check_capacity(rev_cap, "an edge")?;
-        cap.checked_add(rev_cap).ok_or(Error::Overflow {
-            what: "an edge's two capacities",
-            ty: std::any::type_name::<C>(),
-        })?;
+        check_edge_pair(cap, rev_cap, "an edge")?;
         let (c0, r0) = self.original[e];
         if e < self.built_edges {
             let a = self.edge_arc[e];

@@ -15,7 +15,7 @@ use std::ops::Range;
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
-use super::{MaxFlow, NodeId, Segment, check_capacity, split_residual};
+use super::{MaxFlow, NodeId, Segment, check_capacity, check_edge_pair, split_residual};
 use crate::error::{Error, Result};
 
 /// The neighbourhood of a [`GridGraph`].
@@ -277,12 +277,7 @@ impl<C: Capacity> GridGraph<C> {
         rev_cap: C,
     ) -> Result<()> {
         let a = self.arc_of(node, dir)?;
-        check_capacity(cap, "a grid edge")?;
-        check_capacity(rev_cap, "a grid edge")?;
-        cap.checked_add(rev_cap).ok_or(Error::Overflow {
-            what: "an edge's two capacities",
-            ty: std::any::type_name::<C>(),
-        })?;
+        check_edge_pair(cap, rev_cap, "a grid edge")?;
         let s = with_topo!(self, t => t.sister(a));
         if self.core.solves == 0 {
             self.core.rcap[a as usize] = cap;

@@ -152,6 +152,17 @@ pub(crate) fn check_capacity<C: Capacity>(c: C, what: &'static str) -> Result<()
     }
 }
 
+/// Checks an edge's two capacities: each valid, and their sum (which the
+/// residuals of the pair always add up to) within `C`.
+pub(crate) fn check_edge_pair<C: Capacity>(cap: C, rev_cap: C, what: &'static str) -> Result<()> {
+    check_capacity(cap, what)?;
+    check_capacity(rev_cap, what)?;
+    cap.checked_add(rev_cap).map(|_| ()).ok_or(Error::Overflow {
+        what: "an edge's two capacities",
+        ty: std::any::type_name::<C>(),
+    })
+}
+
 /// A signed terminal residual as `(source -> node, node -> sink)`.
 pub(crate) fn split_residual<C: Capacity>(tr: C) -> (C, C) {
     if tr > C::ZERO {
