@@ -327,6 +327,12 @@ impl SerialChain {
         })
     }
 
+    /// Where the chain is mounted: the base frame in the world.
+    #[must_use]
+    pub fn base(&self) -> Isometry3<f64> {
+        self.base.to_isometry()
+    }
+
     /// The chain's name.
     #[must_use]
     pub fn name(&self) -> &str {
