@@ -93,3 +93,8 @@ pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
         Err(Error::InvalidInput(format!("{what} is not finite")))
     }
 }
+
+/// `v > 0`, false for NaN (clearer than `!(v <= 0.0)`).
+pub(crate) fn is_positive(v: f64) -> bool {
+    v > 0.0
+}

@@ -7,7 +7,7 @@
 
 use kinematics::SerialChain;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, is_positive};
 
 /// Default joint velocity limit, rad/s.
 pub const DEFAULT_VELOCITY: f64 = 0.5;
@@ -70,8 +70,7 @@ impl Limits {
         }
         for j in 0..dof {
             let (v, a, (lo, hi)) = (self.velocity[j], self.acceleration[j], self.position[j]);
-            // NaN fails every comparison, so `!(x > 0)` also rejects it.
-            if !(v > 0.0) || !(a > 0.0) || lo.is_nan() || hi.is_nan() || lo > hi {
+            if !is_positive(v) || !is_positive(a) || lo.is_nan() || hi.is_nan() || lo > hi {
                 return Err(Error::InvalidInput(format!(
                     "joint {j}: limits must be positive with min <= max, got velocity {v}, acceleration {a}, position [{lo}, {hi}]"
                 )));

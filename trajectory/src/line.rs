@@ -20,7 +20,7 @@
 use kinematics::{IkMode, IkOptions, SerialChain, ToolAxis};
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, is_positive};
 use crate::limits::Limits;
 use crate::poly::Profile;
 use crate::spline::JointSpline;
@@ -408,10 +408,10 @@ fn check_request(req: &LineRequest) -> Result<()> {
             req.points
         ));
     }
-    if !(req.tolerance > 0.0) {
+    if !is_positive(req.tolerance) {
         return bad(format!("line tolerance must be > 0, got {}", req.tolerance));
     }
-    if !(req.tool_speed > 0.0 && req.tool_acceleration > 0.0) {
+    if !is_positive(req.tool_speed) || !is_positive(req.tool_acceleration) {
         return bad("tool speed and acceleration limits must be > 0".into());
     }
     if let Some(t) = req.period
