@@ -6,11 +6,10 @@
 //! table and everything under it), boxes (the target: centre, half extents, yaw
 //! about the vertical) and spheres (e.g. downsampled depth points).
 //!
-//! Distances: segment to half-space and segment to sphere are exact. Segment to
-//! box is a conservative bound: the segment is sampled at spacing `delta` (at
-//! most half the link radius) and the exact point-to-box distance of the
-//! samples, less `delta / 2`, bounds the true distance from below, so a "clear"
-//! verdict is never wrong; a "contact" verdict may be up to `delta / 2` pessimistic.
+//! Distances are exact: segment to half-space and to sphere in closed form;
+//! segment to box by a golden-section search along the segment (the distance
+//! to a convex set is a convex function of the position along a segment), to
+//! about 1e-12 of the segment's length. Inside a box the distance is 0.
 
 use kinematics::SerialChain;
 use nalgebra::{Point3, Vector3};
@@ -77,11 +76,10 @@ impl Obstacle {
         }
     }
 
-    /// A lower bound on the distance from the segment `a`-`b` to the obstacle
-    /// (negative: inside, for the half-space and sphere; 0 for a box), exact
-    /// except for boxes (module docs), sampled at spacing at most `delta`.
+    /// The distance from the segment `a`-`b` to the obstacle (negative: inside,
+    /// for the half-space and sphere; 0 inside a box).
     #[must_use]
-    pub fn distance_to_segment(&self, a: &Point3<f64>, b: &Point3<f64>, delta: f64) -> f64 {
+    pub fn distance_to_segment(&self, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
         match self {
             Self::HalfSpace { point, normal } => {
                 let n = normal.normalize();
@@ -100,19 +98,28 @@ impl Obstacle {
                     Vector3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z)
                 };
                 let (la, lb) = (local(a), local(b));
-                let len = (lb - la).norm();
-                let steps = ((len / delta.max(1e-6)).ceil() as usize).max(1);
-                let mut best = f64::INFINITY;
-                for i in 0..=steps {
-                    let p = la + (lb - la) * (i as f64 / steps as f64);
-                    let out = Vector3::new(
+                let dist = |u: f64| {
+                    let p = la + (lb - la) * u;
+                    Vector3::new(
                         (p.x.abs() - half_extents.x).max(0.0),
                         (p.y.abs() - half_extents.y).max(0.0),
                         (p.z.abs() - half_extents.z).max(0.0),
-                    );
-                    best = best.min(out.norm());
+                    )
+                    .norm()
+                };
+                // The distance to a convex set is convex along the segment: a
+                // golden-section search finds its minimum.
+                let g = 0.5 * (5f64.sqrt() - 1.0);
+                let (mut lo, mut hi) = (0.0f64, 1.0f64);
+                for _ in 0..80 {
+                    let (m1, m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+                    if dist(m1) <= dist(m2) {
+                        hi = m2;
+                    } else {
+                        lo = m1;
+                    }
                 }
-                (best - 0.5 * len / steps as f64).max(0.0)
+                dist(0.5 * (lo + hi)).min(dist(0.0)).min(dist(1.0))
             }
         }
     }
@@ -205,8 +212,8 @@ pub(crate) struct CheckSet<'a> {
     pub(crate) margin: f64,
     /// Links that do not move over the plan (the mounting): never tested.
     pub(crate) fixed: &'a [bool],
-    /// A (link, obstacle) pair allowed to touch: the gripper and the target
-    /// while descending onto it.
+    /// `(first, obstacle)`: links `first..` (the gripper) may touch that obstacle
+    /// (the target, while descending onto it).
     pub(crate) allowed: Option<(usize, usize)>,
 }
 
@@ -221,11 +228,14 @@ impl CheckSet<'_> {
             }
             let r = self.body.radii[link];
             for (oi, o) in self.obstacles.iter().enumerate() {
-                if self.allowed == Some((link, oi)) {
+                if self
+                    .allowed
+                    .is_some_and(|(first, o)| link >= first && o == oi)
+                {
                     continue;
                 }
                 let clearance = r + self.margin;
-                let d = o.distance_to_segment(&w[0], &w[1], (0.5 * r).max(1e-3));
+                let d = o.distance_to_segment(&w[0], &w[1]);
                 if d < clearance + slack {
                     return Some(Contact {
                         link,

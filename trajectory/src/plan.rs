@@ -27,6 +27,10 @@ use crate::poly::{JointSegment, Profile, State};
 /// Sample period at which [`plan_grasp`] validates its plan, seconds.
 pub const VALIDATION_DT: f64 = 0.01;
 
+/// Largest motion of any capsule end point between two collision checks, metres
+/// (smaller if a link is thinner).
+const MAX_CHECK_STEP: f64 = 0.01;
+
 /// Which part of the grasp a segment is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SegmentKind {
@@ -552,7 +556,11 @@ pub fn plan_grasp(
         .zip(p_grasp.windows(2))
         .map(|(a, b)| (a[0] - b[0]).norm() < 1e-9 && (a[1] - b[1]).norm() < 1e-9)
         .collect();
-    let last_link = chain.dof();
+    // The gripper: the last link of non-zero length and the (empty) ones after it.
+    let gripper = p_start
+        .windows(2)
+        .rposition(|w| (w[1] - w[0]).norm() > 1e-9)
+        .unwrap_or(0);
     let checks = |allowed| CheckSet {
         obstacles: &scene.obstacles,
         body: &body,
@@ -599,7 +607,7 @@ pub fn plan_grasp(
         let line = Motion::Line(descend.clone());
         // The descent (and so the lift) must be clear with the gripper allowed in
         // the target; the approach must be clear of everything.
-        let gripper_in_target = scene.target.map(|t| (last_link, t));
+        let gripper_in_target = scene.target.map(|t| (gripper, t));
         if let Some((c, t)) = first_contact_along(chain, &line, &checks(gripper_in_target))? {
             return Err(collision("descend", c, t));
         }
@@ -696,6 +704,7 @@ fn first_contact_along(
         .copied()
         .fold(f64::INFINITY, f64::min)
         .max(1e-3);
+    let step_bound = min_radius.min(MAX_CHECK_STEP);
     let mut steps = 64usize;
     loop {
         let mut frames: Vec<Vec<Point3<f64>>> = Vec::with_capacity(steps + 1);
@@ -703,7 +712,8 @@ fn first_contact_along(
             motion.eval_into(period * i as f64 / steps as f64, &mut q, &mut qd, &mut qdd);
             frames.push(ArmBody::joints_points(chain, &q)?);
         }
-        let moved = frames
+        // moved[i]: largest end-point motion between instants i and i + 1.
+        let moved: Vec<f64> = frames
             .windows(2)
             .map(|w| {
                 w[0].iter()
@@ -711,10 +721,14 @@ fn first_contact_along(
                     .map(|(a, b)| (a - b).norm())
                     .fold(0.0, f64::max)
             })
-            .fold(0.0, f64::max);
-        if moved <= min_radius || steps >= 1 << 14 {
+            .collect();
+        let worst = moved.iter().copied().fold(0.0, f64::max);
+        if worst <= step_bound || steps >= 1 << 14 {
             for (i, pts) in frames.iter().enumerate() {
-                if let Some(c) = checks.first_contact(pts, 0.5 * moved) {
+                // Half the motion to either neighbour instant: what can happen in between.
+                let before = if i > 0 { moved[i - 1] } else { 0.0 };
+                let after = moved.get(i).copied().unwrap_or(0.0);
+                if let Some(c) = checks.first_contact(pts, 0.5 * before.max(after)) {
                     return Ok(Some((c, period * i as f64 / steps as f64)));
                 }
             }

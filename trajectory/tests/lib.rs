@@ -1,0 +1,6 @@
+//! Integration tests of the trajectory crate: segments, splines, lines, plans.
+
+mod common;
+mod line;
+mod plan;
+mod segments;
