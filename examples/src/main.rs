@@ -7,6 +7,7 @@
 mod cli_error;
 mod cmd;
 mod io;
+mod plot;
 
 use std::process::ExitCode;
 
@@ -33,6 +34,8 @@ enum Command {
     Segment(cmd::segment::Args),
     /// Solve a batch of inverse-kinematics targets.
     Ik(cmd::ik::Args),
+    /// Plan the two-stage grasp motion to a grasp point and write PLAN.json.
+    Plan(cmd::plan::Args),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -41,6 +44,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Maxflow(args) => cmd::maxflow::run(&args),
         Command::Segment(args) => cmd::segment::run(&args),
         Command::Ik(args) => cmd::ik::run(&args),
+        Command::Plan(args) => cmd::plan::run(&args),
     }
 }
 

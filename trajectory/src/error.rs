@@ -24,9 +24,10 @@ pub enum Error {
         t: f64,
     },
     /// A point of a Cartesian line (or the grasp itself) has no IK solution.
-    #[error("point {index} of the {segment} line, ({:.4}, {:.4}, {:.4}) m, is unreachable: {reason}", position.x, position.y, position.z)]
+    #[error("{segment} point {index}, ({:.4}, {:.4}, {:.4}) m, is unreachable: {reason}", position.x, position.y, position.z)]
     Unreachable {
-        /// The segment (`approach`, `descend`, ...).
+        /// The segment whose line holds the point (`descend`), or the point's
+        /// name (`grasp` for E, `pre-grasp` for P).
         segment: &'static str,
         /// Which of the line's points (0 = its start).
         index: usize,

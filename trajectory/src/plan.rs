@@ -543,10 +543,10 @@ pub fn plan_grasp(
     // end points at the start and at the grasp.
     let q_e = solve_point(chain, &e, &target.orientation, start, 100).map_err(|reason| {
         Error::Unreachable {
-            segment: "descend",
+            segment: "grasp",
             index: 0,
             position: e,
-            reason: format!("the grasp point: {reason}"),
+            reason,
         }
     })?;
     let p_start = ArmBody::joints_points(chain, start)?;
@@ -575,10 +575,10 @@ pub fn plan_grasp(
         let lifted = options.descend_period.is_none() && raise > 0.0;
         let q_p = solve_point(chain, &p, &target.orientation, start, 100).map_err(|reason| {
             Error::Unreachable {
-                segment: "approach",
+                segment: "pre-grasp",
                 index: 0,
                 position: p,
-                reason: format!("the pre-grasp point P: {reason}"),
+                reason,
             }
         })?;
         // More points on a longer line, so the spacing stays that of the asked N.
