@@ -416,3 +416,166 @@ fn ik_bad_files_exit_2() {
         "expected 1 joint values",
     );
 }
+
+#[test]
+fn plan_writes_the_papers_grasp() {
+    let out = tmp("plan.json");
+    let png = tmp("plan.png");
+    let run = grasp(&[
+        "plan",
+        "--arm",
+        "eod5",
+        "--start",
+        "0,-83.4,110.6,-30,0",
+        "--deg",
+        "--target",
+        "1.02,0.27,0.12",
+        "--height",
+        "0.10",
+        "--period",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary = json(&run);
+    assert!(summary["line_deviation_m"].as_f64().unwrap() < 1e-4);
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let names: Vec<&str> = doc["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["approach", "pause", "descend", "close", "lift"]);
+    assert_eq!(doc["joints"].as_array().unwrap().len(), 5);
+    let samples = doc["samples"].as_array().unwrap();
+    let first = &samples[0];
+    assert!((first["q"][1].as_f64().unwrap() - (-83.4f64).to_radians()).abs() < 1e-12);
+    assert!(
+        samples
+            .iter()
+            .all(|s| s["qd"].as_array().unwrap().len() == 5 && s["segment"].is_string())
+    );
+    // Times increase and the approach ends at t = 5 s at rest.
+    let ts: Vec<f64> = samples.iter().map(|s| s["t"].as_f64().unwrap()).collect();
+    assert!(ts.windows(2).all(|w| w[1] > w[0]));
+    let at5 = samples
+        .iter()
+        .find(|s| (s["t"].as_f64().unwrap() - 5.0).abs() < 1e-9)
+        .unwrap();
+    assert!(
+        at5["qd"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.as_f64().unwrap().abs() < 1e-12)
+    );
+    let img = image::open(&png).unwrap();
+    assert!(img.width() > 500 && img.height() > 500);
+}
+
+#[test]
+fn plan_bad_input_exits_2() {
+    let out = tmp("never-plan.json");
+    let o = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--arm", "eod5", "--start", "0,0,0,0", "--target", "1,0,0.1"],
+            "the arm has 5 joints",
+        ),
+        (
+            &[
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "3,0,0.1",
+            ],
+            "unreachable",
+        ),
+        (
+            &[
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "1,nan,0.1",
+            ],
+            "not a finite number",
+        ),
+        (
+            &["--arm", "eod5", "--start", "0,-1,1,0,0", "--target", "1,0"],
+            "X,Y,Z",
+        ),
+        (
+            &[
+                "--arm",
+                "eod5",
+                "--start",
+                "0,5,1,0,0",
+                "--target",
+                "1,0,0.1",
+            ],
+            "outside its limits",
+        ),
+        (
+            &["--arm", "nope.json", "--start", "0", "--target", "1,0,0.1"],
+            "cannot read",
+        ),
+        (
+            &[
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "1,0,0.1",
+                "--height",
+                "0",
+            ],
+            "height",
+        ),
+        (
+            &[
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "1,0,0.1",
+                "--period",
+                "0.1",
+            ],
+            "exceeds its limit",
+        ),
+        (
+            &[
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "1,0,0.1",
+                "--points",
+                "1",
+            ],
+            "at least 2 points",
+        ),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["plan"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--out", o]);
+        assert_error(&grasp(&all), 2, needle);
+    }
+}

@@ -39,5 +39,49 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let v = plan.validate(&arm, &limits, dt, 1e-4)?;
         println!("dt {dt}: {v:?}");
     }
+    // Shortest S -> P durations for v = 0.5 rad/s, a = 1 rad/s^2 on every joint,
+    // against the time-optimal bang-coast-bang (trapezoid) bound for the same
+    // limits: per joint T = dq/v + v/a if dq >= v^2/a, else 2 sqrt(dq/a).
+    for profile in [trajectory::Profile::Cubic, trajectory::Profile::Quintic] {
+        let s =
+            trajectory::JointSegment::synchronised(&start, &plan.q_pre_grasp, profile, &limits)?;
+        println!("synchronised {profile:?}: T = {:.4} s", s.period());
+    }
+    let (v, a) = (
+        trajectory::DEFAULT_VELOCITY,
+        trajectory::DEFAULT_ACCELERATION,
+    );
+    let t_opt = start
+        .iter()
+        .zip(&plan.q_pre_grasp)
+        .map(|(x, y)| {
+            let d = (y - x).abs();
+            if d >= v * v / a {
+                d / v + v / a
+            } else {
+                2.0 * (d / a).sqrt()
+            }
+        })
+        .fold(0.0, f64::max);
+    println!("time-optimal without a jerk limit (trapezoid): T = {t_opt:.4} s");
+    // The descent's distance from the line against the number of IK points.
+    for n in [2usize, 3, 5, 10, 20, 50, 100] {
+        let mut o = options.clone();
+        o.points = n;
+        o.line_tolerance = 1.0;
+        let p = plan_grasp(&arm, &start, &target, &Scene::default(), &o)?;
+        let descend = p
+            .segments()
+            .iter()
+            .find(|s| s.kind == trajectory::SegmentKind::Descend)
+            .unwrap();
+        if let trajectory::Motion::Line(l) = &descend.motion {
+            println!(
+                "N = {n:3}: spline off the line by {:.3e} m, descend T = {:.3} s",
+                l.max_deviation(&arm, 32)?,
+                l.period()
+            );
+        }
+    }
     Ok(())
 }

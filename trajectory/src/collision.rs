@@ -76,6 +76,19 @@ impl Obstacle {
         }
     }
 
+    /// A cheap lower bound on [`Self::distance_to_segment`]: for a box, the
+    /// distance to its circumscribed ball; exact for the others.
+    fn bounding_distance(&self, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+        match self {
+            Self::Box {
+                centre,
+                half_extents,
+                ..
+            } => point_segment_distance(centre, a, b) - half_extents.norm(),
+            _ => self.distance_to_segment(a, b),
+        }
+    }
+
     /// The distance from the segment `a`-`b` to the obstacle (negative: inside,
     /// for the half-space and sphere; 0 inside a box).
     #[must_use]
@@ -111,7 +124,7 @@ impl Obstacle {
                 // golden-section search finds its minimum.
                 let g = 0.5 * (5f64.sqrt() - 1.0);
                 let (mut lo, mut hi) = (0.0f64, 1.0f64);
-                for _ in 0..80 {
+                for _ in 0..60 {
                     let (m1, m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
                     if dist(m1) <= dist(m2) {
                         hi = m2;
@@ -235,6 +248,9 @@ impl CheckSet<'_> {
                     continue;
                 }
                 let clearance = r + self.margin;
+                if o.bounding_distance(&w[0], &w[1]) >= clearance + slack {
+                    continue; // cheaply clear
+                }
                 let d = o.distance_to_segment(&w[0], &w[1]);
                 if d < clearance + slack {
                     return Some(Contact {

@@ -445,15 +445,16 @@ impl Plan {
             {
                 continue;
             }
-            for k in 0..=4 {
-                let u = f64::from(k) / 4.0;
-                let q: Vec<f64> = samples
-                    .q(i - 1)
-                    .iter()
-                    .zip(samples.q(i))
-                    .map(|(a, b)| a + u * (b - a))
-                    .collect();
-                let p = chain.fk(&q)?.translation.vector;
+            // The sample itself and the midpoint of the chord to the previous one
+            // (where linear interpolation strays furthest).
+            let mid: Vec<f64> = samples
+                .q(i - 1)
+                .iter()
+                .zip(samples.q(i))
+                .map(|(a, b)| 0.5 * (a + b))
+                .collect();
+            for q in [&mid[..], samples.q(i)] {
+                let p = chain.fk(q)?.translation.vector;
                 let d = distance_to_line(&p, &self.pre_grasp, &self.grasp);
                 v.line_deviation = v.line_deviation.max(d);
             }

@@ -113,7 +113,7 @@ fn a_too_short_period_names_the_joint() {
     o.approach_period = Some(0.5);
     let e = plan_grasp(&arm, &paper_start(), &paper_target(), &Scene::default(), &o).unwrap_err();
     assert!(
-        matches!(e, Error::LimitExceeded { ref quantity, .. } if *quantity == "velocity" || *quantity == "acceleration"),
+        matches!(e, Error::LimitExceeded { quantity, .. } if quantity == "velocity" || quantity == "acceleration"),
         "{e}"
     );
     let named = arm

@@ -186,8 +186,8 @@ proptest! {
             prop_assert!(pv[j] <= v[j] * (1.0 + 1e-12) && pa[j] <= a[j] * (1.0 + 1e-12));
         }
         let e = s.state_at(s.period());
-        for j in 0..4 {
-            prop_assert!((e.q[j] - q1[j]).abs() < 1e-9 && e.qd[j].abs() < 1e-9);
+        for (j, want) in q1.iter().enumerate() {
+            prop_assert!((e.q[j] - want).abs() < 1e-9 && e.qd[j].abs() < 1e-9);
         }
     }
 }
