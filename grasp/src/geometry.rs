@@ -1,0 +1,393 @@
+//! From the target's mask and the depth image to its 3-D centroid, height,
+//! footprint and grasp yaw: the step where the paper's method (the mask
+//! centroid's pixel and the depth there) is replaced by an estimate of the
+//! whole object, hidden half included.
+//!
+//! Method and assumptions:
+//! 1. The target's points: the mask eroded by a few pixels (depth sensors put
+//!    flying pixels and holes on silhouettes), back-projected with their depth
+//!    and moved into the base frame.
+//! 2. The support plane: RANSAC over the depth points in a ring around the box
+//!    (outside the dilated mask), keeping only planes within 30 degrees of
+//!    horizontal (the base frame is z up), refined by least squares on the
+//!    inliers. Without enough ring points, a horizontal plane under the target's
+//!    lowest points.
+//! 3. The target stands on that plane: its height d is the 99th percentile of
+//!    its points' heights above the plane, and its centroid lies d / 2 above it.
+//! 4. Horizontally, in the plane's coordinates `v` (away from the camera) and
+//!    `l` (across the view): the visible points give the lateral extent
+//!    `[l_lo, l_hi]` (1st / 99th percentiles) and the near side `v_front`. The
+//!    hidden back is not seen; the footprint is assumed as deep as it is wide
+//!    (true of cylinders, spheres and boxes seen face-on or corner-on), or as deep
+//!    as the visible points reach if they reach further (a visible top).
+//!    Centre: `l = (l_lo + l_hi) / 2`, `v = v_front + max(w, v_back - v_front) / 2`.
+//! 5. Yaw: the principal axes of the footprint of the top part of the points
+//!    (the top face is the most completely seen); the jaws close along the minor
+//!    axis, across the narrow side.
+
+use image::GrayImage;
+use nalgebra::{Matrix2, Point3, Vector3};
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::render::DepthImage;
+
+/// A plane: a point on it and its unit normal (pointing up, towards the camera).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// A point of the plane, base frame.
+    pub point: Point3<f64>,
+    /// Unit normal.
+    pub normal: Vector3<f64>,
+}
+
+impl Plane {
+    /// Signed distance of `p` above the plane.
+    #[must_use]
+    pub fn height_of(&self, p: &Point3<f64>) -> f64 {
+        self.normal.dot(&(p - self.point))
+    }
+}
+
+/// The target's estimated solid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetGeometry {
+    /// Volumetric centroid, base frame.
+    pub centroid: Point3<f64>,
+    /// Height above the support, metres.
+    pub height: f64,
+    /// Half sizes of the footprint along the yaw axis and across it, metres.
+    pub footprint: (f64, f64),
+    /// Direction (about base z) the jaws close along: the footprint's minor
+    /// axis, in `(-pi/2, pi/2]`.
+    pub yaw: f64,
+    /// The support plane.
+    pub support: Plane,
+    /// Whether the support was fitted (false: assumed horizontal under the target).
+    pub support_fitted: bool,
+    /// Target points used.
+    pub points: usize,
+}
+
+/// Tunables of the estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeometryParams {
+    /// Pixels eroded off the mask before taking depth (2).
+    pub erode: u32,
+    /// RANSAC inlier distance, metres (0.005).
+    pub plane_tolerance: f64,
+    /// Points closer than this to the support are not the target's, metres (0.005).
+    pub min_height: f64,
+}
+
+impl Default for GeometryParams {
+    fn default() -> Self {
+        Self {
+            erode: 2,
+            plane_tolerance: 0.005,
+            min_height: 0.005,
+        }
+    }
+}
+
+/// The depth reading at `(u, v)` in metres, if any.
+pub(crate) fn depth_at(depth: &DepthImage, scale: f64, u: u32, v: u32) -> Option<f64> {
+    let d = depth.get_pixel(u, v).0[0];
+    (d > 0).then(|| f64::from(d) * scale)
+}
+
+/// A base-frame point from pixel `(u, v)` and its depth.
+pub(crate) fn base_point(cam: &Camera, u: u32, v: u32, z: f64) -> Point3<f64> {
+    cam.base_from_camera * cam.back_project(f64::from(u), f64::from(v), z)
+}
+
+/// `mask` shrunk (r > 0) by `r` pixels with a square structuring element.
+pub(crate) fn erode(mask: &GrayImage, r: u32) -> GrayImage {
+    morph(mask, r, true)
+}
+
+/// `mask` grown by `r` pixels.
+pub(crate) fn dilate(mask: &GrayImage, r: u32) -> GrayImage {
+    morph(mask, r, false)
+}
+
+fn morph(mask: &GrayImage, r: u32, shrink: bool) -> GrayImage {
+    let (w, h) = mask.dimensions();
+    let r = i64::from(r);
+    let on = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < i64::from(w)
+            && y < i64::from(h)
+            && mask.get_pixel(x as u32, y as u32).0[0] > 0
+    };
+    // Separable: rows then columns (a square element is a product of two segments).
+    let pass = |src: &dyn Fn(i64, i64) -> bool, horizontal: bool| -> Vec<bool> {
+        let mut out = vec![false; (w * h) as usize];
+        for y in 0..i64::from(h) {
+            for x in 0..i64::from(w) {
+                let mut any = false;
+                let mut all = true;
+                for k in -r..=r {
+                    let b = if horizontal {
+                        src(x + k, y)
+                    } else {
+                        src(x, y + k)
+                    };
+                    any |= b;
+                    all &= b;
+                }
+                out[(y * i64::from(w) + x) as usize] = if shrink { all } else { any };
+            }
+        }
+        out
+    };
+    let first = pass(&on, true);
+    let get = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < i64::from(w)
+            && y < i64::from(h)
+            && first[(y * i64::from(w) + x) as usize]
+    };
+    let second = pass(&get, false);
+    GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([if second[(y * w + x) as usize] { 255 } else { 0 }])
+    })
+}
+
+/// The `q`-quantile (0..=1) of `v` (sorted in place).
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() - 1) as f64 * q).round() as usize;
+    v[i]
+}
+
+/// A tiny deterministic generator for RANSAC.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+/// RANSAC plane through `pts` with normal within 30 degrees of base z, refined
+/// on its inliers; `None` without a plane holding a quarter of the points.
+pub(crate) fn fit_support(pts: &[Point3<f64>], tol: f64, towards: &Point3<f64>) -> Option<Plane> {
+    if pts.len() < 30 {
+        return None;
+    }
+    let mut rng = SplitMix(0x5EED);
+    let mut best: Option<(usize, Plane)> = None;
+    for _ in 0..200 {
+        let pick = |r: &mut SplitMix| pts[(r.next() % pts.len() as u64) as usize];
+        let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+        let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-12) else {
+            continue;
+        };
+        if n.z.abs() < 30f64.to_radians().cos() {
+            continue;
+        }
+        let plane = Plane {
+            point: a,
+            normal: n,
+        };
+        let inliers = pts
+            .iter()
+            .filter(|p| plane.height_of(p).abs() < tol)
+            .count();
+        if best.as_ref().is_none_or(|(k, _)| inliers > *k) {
+            best = Some((inliers, plane));
+        }
+    }
+    let (count, plane) = best?;
+    if count * 4 < pts.len() {
+        return None;
+    }
+    // Least squares on the inliers: the normal is the covariance's smallest eigenvector.
+    let inl: Vec<Point3<f64>> = pts
+        .iter()
+        .filter(|p| plane.height_of(p).abs() < tol)
+        .copied()
+        .collect();
+    let mean = inl.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / inl.len() as f64;
+    let mut cov = nalgebra::Matrix3::zeros();
+    for p in &inl {
+        let d = p.coords - mean;
+        cov += d * d.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let k = eig.eigenvalues.imin();
+    let mut n: Vector3<f64> = eig.eigenvectors.column(k).into_owned();
+    if n.dot(&(towards.coords - mean)) < 0.0 {
+        n = -n;
+    }
+    Some(Plane {
+        point: Point3::from(mean),
+        normal: n,
+    })
+}
+
+/// Estimates the target's solid from its mask (module docs). `ring` is the
+/// pixel rectangle `(x0, y0, x1, y1)` (exclusive ends) searched for the support.
+///
+/// # Errors
+/// [`Error::NoDepth`] when no mask pixel has a depth reading;
+/// [`Error::NoTarget`] when no target point stands above the support.
+pub fn estimate(
+    cam: &Camera,
+    depth: &DepthImage,
+    mask: &GrayImage,
+    ring: (u32, u32, u32, u32),
+    params: &GeometryParams,
+) -> Result<TargetGeometry> {
+    let (w, h) = mask.dimensions();
+    let scale = cam.depth_scale;
+    let collect = |m: &GrayImage| -> Vec<Point3<f64>> {
+        let mut out = Vec::new();
+        for (u, v, px) in m.enumerate_pixels() {
+            if px.0[0] > 0
+                && let Some(z) = depth_at(depth, scale, u, v)
+            {
+                out.push(base_point(cam, u, v, z));
+            }
+        }
+        out
+    };
+    let mut pts = collect(&erode(mask, params.erode));
+    if pts.len() < 20 {
+        pts = collect(mask);
+    }
+    if pts.is_empty() {
+        return Err(Error::NoDepth {
+            pixels: mask.pixels().filter(|p| p.0[0] > 0).count(),
+        });
+    }
+    // The support, from the ring around the box outside the dilated mask.
+    let grown = dilate(mask, 4);
+    let mut ring_pts = Vec::new();
+    let (x0, y0, x1, y1) = ring;
+    for v in y0..y1.min(h) {
+        for u in x0..x1.min(w) {
+            if grown.get_pixel(u, v).0[0] == 0
+                && let Some(z) = depth_at(depth, scale, u, v)
+            {
+                ring_pts.push(base_point(cam, u, v, z));
+            }
+        }
+    }
+    let eye = cam.centre_in_base();
+    let fitted = fit_support(&ring_pts, params.plane_tolerance, &eye);
+    let support = fitted.unwrap_or_else(|| {
+        let mut zs: Vec<f64> = pts.iter().map(|p| p.z).collect();
+        let z = quantile(&mut zs, 0.01);
+        Plane {
+            point: Point3::new(pts[0].x, pts[0].y, z),
+            normal: Vector3::z(),
+        }
+    });
+    let n = support.normal;
+    let above: Vec<Point3<f64>> = pts
+        .iter()
+        .filter(|p| support.height_of(p) > params.min_height)
+        .copied()
+        .collect();
+    if above.is_empty() {
+        return Err(Error::NoTarget(
+            "no masked depth point stands above the support plane".into(),
+        ));
+    }
+    let mut hs: Vec<f64> = above.iter().map(|p| support.height_of(p)).collect();
+    let height = quantile(&mut hs, 0.99);
+    // In-plane axes: v away from the camera, l across the view.
+    let mean = above.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / above.len() as f64;
+    let away = mean - eye.coords;
+    let vdir = (away - n * n.dot(&away))
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| n.cross(&Vector3::x()).normalize());
+    let ldir = n.cross(&vdir);
+    let rel = |p: &Point3<f64>| p - support.point;
+    let mut vs: Vec<f64> = above.iter().map(|p| vdir.dot(&rel(p))).collect();
+    let mut ls: Vec<f64> = above.iter().map(|p| ldir.dot(&rel(p))).collect();
+    let (l_lo, l_hi) = (quantile(&mut ls, 0.01), quantile(&mut ls, 0.99));
+    let (v_front, v_back) = (quantile(&mut vs, 0.01), quantile(&mut vs, 0.99));
+    let width = l_hi - l_lo;
+    let deep = width.max(v_back - v_front);
+    let centroid = support.point
+        + vdir * (v_front + 0.5 * deep)
+        + ldir * (0.5 * (l_lo + l_hi))
+        + n * (0.5 * height);
+    // Yaw from the footprint of the top part.
+    let top: Vec<&Point3<f64>> = above
+        .iter()
+        .filter(|p| support.height_of(p) > 0.7 * height)
+        .collect();
+    let use_pts: Vec<&Point3<f64>> = if top.len() >= 10 {
+        top
+    } else {
+        above.iter().collect()
+    };
+    let c2 = use_pts.iter().fold((0.0, 0.0), |s, p| {
+        let r = rel(p);
+        (s.0 + vdir.dot(&r), s.1 + ldir.dot(&r))
+    });
+    let m = use_pts.len() as f64;
+    let (cv, cl) = (c2.0 / m, c2.1 / m);
+    let mut cov = Matrix2::zeros();
+    for p in &use_pts {
+        let r = rel(p);
+        let d = nalgebra::Vector2::new(vdir.dot(&r) - cv, ldir.dot(&r) - cl);
+        cov += d * d.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let minor = eig.eigenvectors.column(eig.eigenvalues.imin()).into_owned();
+    let jaw = vdir * minor.x + ldir * minor.y;
+    let mut yaw = jaw.y.atan2(jaw.x);
+    if yaw <= -std::f64::consts::FRAC_PI_2 {
+        yaw += std::f64::consts::PI;
+    } else if yaw > std::f64::consts::FRAC_PI_2 {
+        yaw -= std::f64::consts::PI;
+    }
+    Ok(TargetGeometry {
+        centroid,
+        height,
+        footprint: (0.5 * deep.min(width), 0.5 * deep.max(width)),
+        yaw,
+        support,
+        support_fitted: fitted.is_some(),
+        points: above.len(),
+    })
+}
+
+/// The paper's plain grasp point: the depth at the mask centroid's pixel (the
+/// median of the valid readings in a 5x5 window), back-projected. `None`
+/// without a reading there.
+#[must_use]
+pub fn plain_point(cam: &Camera, depth: &DepthImage, u: f64, v: f64) -> Option<Point3<f64>> {
+    let (w, h) = depth.dimensions();
+    let (cu, cv) = (u.round() as i64, v.round() as i64);
+    let mut zs = Vec::new();
+    for dv in -2..=2 {
+        for du in -2..=2 {
+            let (x, y) = (cu + du, cv + dv);
+            if x >= 0
+                && y >= 0
+                && x < i64::from(w)
+                && y < i64::from(h)
+                && let Some(z) = depth_at(depth, cam.depth_scale, x as u32, y as u32)
+            {
+                zs.push(z);
+            }
+        }
+    }
+    if zs.is_empty() {
+        return None;
+    }
+    let z = quantile(&mut zs, 0.5);
+    Some(cam.base_from_camera * cam.back_project(u, v, z))
+}

@@ -1,0 +1,4 @@
+//! Integration tests of the facade.
+
+mod camera;
+mod locate;
