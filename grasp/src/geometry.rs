@@ -5,8 +5,12 @@
 //!
 //! Method and assumptions:
 //! 1. The target's points: the mask eroded by a few pixels (depth sensors put
-//!    flying pixels and holes on silhouettes), back-projected with their depth
-//!    and moved into the base frame.
+//!    flying pixels and holes on silhouettes), each pixel's depth the median of
+//!    its 5x5 neighbourhood within the mask (noise would bias the extreme
+//!    percentiles used below), back-projected and moved into the base frame;
+//!    of these, the largest cluster of points joined by neighbouring pixels less
+//!    than 1.5 cm apart (what the mask took in of an occluder in front or an
+//!    object behind is cut off by its depth step).
 //! 2. The support plane: RANSAC over the depth points in a ring around the box
 //!    (outside the dilated mask), keeping only planes within 30 degrees of
 //!    horizontal (the base frame is z up), refined by least squares on the
@@ -16,7 +20,8 @@
 //!    its points' heights above the plane, and its centroid lies d / 2 above it.
 //! 4. Horizontally, in the plane's coordinates `v` (away from the camera) and
 //!    `l` (across the view): the visible points give the lateral extent
-//!    `[l_lo, l_hi]` (1st / 99th percentiles) and the near side `v_front`. The
+//!    `[l_lo, l_hi]` (0.2 % / 99.8 % quantiles, widened by the pixels the
+//!    erosion took off) and the near side `v_front`. The
 //!    hidden back is not seen; the footprint is assumed as deep as it is wide
 //!    (true of cylinders, spheres and boxes seen face-on or corner-on), or as deep
 //!    as the visible points reach if they reach further (a visible top).
@@ -31,6 +36,9 @@ use nalgebra::{Matrix2, Point3, Vector3};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::render::DepthImage;
+
+/// The quantile taken as an extreme of the (median-filtered) points.
+const EXTREME: f64 = 0.002;
 
 /// A plane: a point on it and its unit normal (pointing up, towards the camera).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,7 +121,21 @@ pub(crate) fn dilate(mask: &GrayImage, r: u32) -> GrayImage {
 
 fn morph(mask: &GrayImage, r: u32, shrink: bool) -> GrayImage {
     let (w, h) = mask.dimensions();
-    let r = i64::from(r);
+    let mut out = GrayImage::new(w, h);
+    // Only the mask's bounding box, grown by r, can change.
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+    for (x, y, p) in mask.enumerate_pixels() {
+        if p.0[0] > 0 {
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+    }
+    if x0 == u32::MAX {
+        return out;
+    }
+    let (x0, y0) = (x0.saturating_sub(r), y0.saturating_sub(r));
+    let (x1, y1) = ((x1 + r).min(w - 1), (y1 + r).min(h - 1));
+    let (bw, bh) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
+    let r = r as i64;
     let on = |x: i64, y: i64| {
         x >= 0
             && y >= 0
@@ -121,40 +143,80 @@ fn morph(mask: &GrayImage, r: u32, shrink: bool) -> GrayImage {
             && y < i64::from(h)
             && mask.get_pixel(x as u32, y as u32).0[0] > 0
     };
-    // Separable: rows then columns (a square element is a product of two segments).
-    let pass = |src: &dyn Fn(i64, i64) -> bool, horizontal: bool| -> Vec<bool> {
-        let mut out = vec![false; (w * h) as usize];
-        for y in 0..i64::from(h) {
-            for x in 0..i64::from(w) {
-                let mut any = false;
-                let mut all = true;
-                for k in -r..=r {
-                    let b = if horizontal {
-                        src(x + k, y)
-                    } else {
-                        src(x, y + k)
-                    };
-                    any |= b;
-                    all &= b;
-                }
-                out[(y * i64::from(w) + x) as usize] = if shrink { all } else { any };
-            }
+    // Separable: a square element is a row segment then a column segment.
+    let mut rows = vec![false; bw * bh];
+    for y in 0..bh {
+        for x in 0..bw {
+            let (gx, gy) = (i64::from(x0) + x as i64, i64::from(y0) + y as i64);
+            let mut it = (-r..=r).map(|k| on(gx + k, gy));
+            rows[y * bw + x] = if shrink { it.all(|b| b) } else { it.any(|b| b) };
         }
-        out
-    };
-    let first = pass(&on, true);
-    let get = |x: i64, y: i64| {
+    }
+    // Outside the grown box a row result is false (no mask pixel within r).
+    let row_at = |x: i64, y: i64| {
         x >= 0
             && y >= 0
-            && x < i64::from(w)
-            && y < i64::from(h)
-            && first[(y * i64::from(w) + x) as usize]
+            && (x as usize) < bw
+            && (y as usize) < bh
+            && rows[y as usize * bw + x as usize]
     };
-    let second = pass(&get, false);
-    GrayImage::from_fn(w, h, |x, y| {
-        image::Luma([if second[(y * w + x) as usize] { 255 } else { 0 }])
-    })
+    for y in 0..bh {
+        for x in 0..bw {
+            let mut it = (-r..=r).map(|k| row_at(x as i64, y as i64 + k));
+            let b = if shrink { it.all(|b| b) } else { it.any(|b| b) };
+            if b {
+                out.put_pixel(x0 + x as u32, y0 + y as u32, image::Luma([255]));
+            }
+        }
+    }
+    out
 }
+
+/// The largest set of points joined through 8-neighbour pixels whose points are
+/// within [`CLUSTER_GAP`] of each other: the target's own surface, without
+/// slivers of what stands in front of or behind it that the mask took in.
+fn largest_cluster(grid: &[Option<Point3<f64>>], w: u32, h: u32) -> Vec<Point3<f64>> {
+    let mut label = vec![u32::MAX; grid.len()];
+    let mut best: Vec<usize> = Vec::new();
+    let mut stack = Vec::new();
+    for seed in 0..grid.len() {
+        if grid[seed].is_none() || label[seed] != u32::MAX {
+            continue;
+        }
+        let mut members = vec![seed];
+        label[seed] = seed as u32;
+        stack.push(seed);
+        while let Some(i) = stack.pop() {
+            let p = grid[i].expect("labelled pixels have points");
+            let (x, y) = ((i as u32 % w) as i64, (i as u32 / w) as i64);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx >= i64::from(w) || ny >= i64::from(h) {
+                        continue;
+                    }
+                    let j = (ny * i64::from(w) + nx) as usize;
+                    if label[j] == u32::MAX
+                        && let Some(q) = grid[j]
+                        && (q - p).norm() < CLUSTER_GAP
+                    {
+                        label[j] = seed as u32;
+                        members.push(j);
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if members.len() > best.len() {
+            best = members;
+        }
+    }
+    best.sort_unstable();
+    best.into_iter().filter_map(|i| grid[i]).collect()
+}
+
+/// Largest distance between the points of neighbouring pixels of one surface, metres.
+const CLUSTER_GAP: f64 = 0.015;
 
 /// The `q`-quantile (0..=1) of `v` (sorted in place).
 fn quantile(v: &mut [f64], q: f64) -> f64 {
@@ -248,16 +310,35 @@ pub fn estimate(
 ) -> Result<TargetGeometry> {
     let (w, h) = mask.dimensions();
     let scale = cam.depth_scale;
+    // Each mask pixel's depth is the median of the readings in its 5x5
+    // neighbourhood within the mask: sensor noise (a few mm at 1 m) would
+    // otherwise push the extreme percentiles below outwards by ~2 sigma.
     let collect = |m: &GrayImage| -> Vec<Point3<f64>> {
-        let mut out = Vec::new();
+        let mut grid: Vec<Option<Point3<f64>>> = vec![None; (w * h) as usize];
+        let mut window = Vec::with_capacity(25);
         for (u, v, px) in m.enumerate_pixels() {
-            if px.0[0] > 0
-                && let Some(z) = depth_at(depth, scale, u, v)
-            {
-                out.push(base_point(cam, u, v, z));
+            if px.0[0] == 0 || depth_at(depth, scale, u, v).is_none() {
+                continue;
             }
+            window.clear();
+            for dv in -2i64..=2 {
+                for du in -2i64..=2 {
+                    let (x, y) = (i64::from(u) + du, i64::from(v) + dv);
+                    if x >= 0
+                        && y >= 0
+                        && x < i64::from(w)
+                        && y < i64::from(h)
+                        && m.get_pixel(x as u32, y as u32).0[0] > 0
+                        && let Some(z) = depth_at(depth, scale, x as u32, y as u32)
+                    {
+                        window.push(z);
+                    }
+                }
+            }
+            let z = quantile(&mut window, 0.5);
+            grid[(v * w + u) as usize] = Some(base_point(cam, u, v, z));
         }
-        out
+        largest_cluster(&grid, w, h)
     };
     let mut pts = collect(&erode(mask, params.erode));
     if pts.len() < 20 {
@@ -314,10 +395,14 @@ pub fn estimate(
     let rel = |p: &Point3<f64>| p - support.point;
     let mut vs: Vec<f64> = above.iter().map(|p| vdir.dot(&rel(p))).collect();
     let mut ls: Vec<f64> = above.iter().map(|p| ldir.dot(&rel(p))).collect();
-    let (l_lo, l_hi) = (quantile(&mut ls, 0.01), quantile(&mut ls, 0.99));
-    let (v_front, v_back) = (quantile(&mut vs, 0.01), quantile(&mut vs, 0.99));
-    let width = l_hi - l_lo;
-    let deep = width.max(v_back - v_front);
+    let (l_lo, l_hi) = (quantile(&mut ls, EXTREME), quantile(&mut ls, 1.0 - EXTREME));
+    let (v_front, v_back) = (quantile(&mut vs, EXTREME), quantile(&mut vs, 1.0 - EXTREME));
+    // The erosion took `erode` pixels off each silhouette side: put them back
+    // (metres per pixel at the target's distance).
+    let cam_z = (cam.base_from_camera.inverse() * Point3::from(mean)).z;
+    let eroded = f64::from(params.erode) * cam_z / cam.fx.min(cam.fy);
+    let width = l_hi - l_lo + 2.0 * eroded;
+    let deep = width.max(v_back - v_front + eroded);
     let centroid = support.point
         + vdir * (v_front + 0.5 * deep)
         + ldir * (0.5 * (l_lo + l_hi))

@@ -1,6 +1,7 @@
 //! `locate`: colour + depth + the operator's box -> the grasp point.
 //!
-//! The paper's chain, stage by stage: bilateral filter -> GrabCut (RGB-D: the
+//! The paper's chain, stage by stage, on the region around the box (the box
+//! grown by its own size on every side): bilateral filter -> GrabCut (RGB-D: the
 //! depth feature separates a target coloured like its table) -> the segmented
 //! image (background black) grey-scaled -> the iterative histogram threshold
 //! (Eq. 9-11) -> the largest connected component -> its moments and centroid
@@ -86,6 +87,19 @@ pub struct Located {
     pub times: StageTimes,
 }
 
+/// The part of the image GrabCut sees: the box grown by its own size on every
+/// side (at least 32 pixels), clipped to the image. Its background model then
+/// describes the target's surroundings rather than the whole frame, and the
+/// work scales with the box, not the image.
+fn region_of_interest(rect: Rect, w: u32, h: u32) -> Rect {
+    let (gx, gy) = (rect.width.max(32), rect.height.max(32));
+    let x0 = rect.x.saturating_sub(gx);
+    let y0 = rect.y.saturating_sub(gy);
+    let x1 = (rect.x + rect.width + gx).min(w);
+    let y1 = (rect.y + rect.height + gy).min(h);
+    Rect::new(x0, y0, x1 - x0, y1 - y0)
+}
+
 /// Locates the target in `rect` (module docs).
 ///
 /// # Errors
@@ -118,23 +132,42 @@ pub fn locate(
     size("the colour image", color.dimensions())?;
     size("the depth image", depth.dimensions())?;
     let rect = rect.clip(camera.width, camera.height)?;
+    let roi = region_of_interest(rect, camera.width, camera.height);
     let mut times = StageTimes::default();
     let t = Instant::now();
-    let filtered = match params.filter {
-        Some((d, sc, ss)) => bilateral_filter(color, d, sc, ss)?,
-        None => color.clone(),
+    let crop_rgb = image::imageops::crop_imm(color, roi.x, roi.y, roi.width, roi.height).to_image();
+    let crop_filtered = match params.filter {
+        Some((d, sc, ss)) => bilateral_filter(&crop_rgb, d, sc, ss)?,
+        None => crop_rgb,
     };
+    let mut filtered = color.clone();
+    image::imageops::replace(
+        &mut filtered,
+        &crop_filtered,
+        i64::from(roi.x),
+        i64::from(roi.y),
+    );
     times.filter = t.elapsed().as_secs_f64();
     let t = Instant::now();
+    let crop_depth =
+        image::imageops::crop_imm(depth, roi.x, roi.y, roi.width, roi.height).to_image();
     let d = params.depth_in_segmentation.then_some(Depth {
-        image: depth,
+        image: &crop_depth,
         scale: camera.depth_scale,
     });
-    let seg = grabcut(&filtered, d, Init::Rect(rect), &params.grabcut)?;
-    let segmentation = seg.mask();
+    let inner = Rect::new(rect.x - roi.x, rect.y - roi.y, rect.width, rect.height);
+    let seg = grabcut(&crop_filtered, d, Init::Rect(inner), &params.grabcut)?;
+    let mut segmentation = GrayImage::new(camera.width, camera.height);
+    image::imageops::replace(
+        &mut segmentation,
+        &seg.mask(),
+        i64::from(roi.x),
+        i64::from(roi.y),
+    );
     times.grabcut = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    // The segmented image: the filtered colours on the target, black elsewhere.
+    // The segmented image, full size as in the paper (its histogram counts the
+    // black background): the filtered colours on the target, black elsewhere.
     let segmented = RgbImage::from_fn(filtered.width(), filtered.height(), |x, y| {
         if segmentation.get_pixel(x, y).0[0] > 0 {
             *filtered.get_pixel(x, y)
@@ -163,7 +196,11 @@ pub fn locate(
         rect.x + rect.width + gx,
         rect.y + rect.height + gy,
     );
-    let geometry = geometry::estimate(camera, depth, &mask, ring, &params.geometry)?;
+    // The depth points come from GrabCut's own mask (its largest component): the
+    // threshold keeps the brighter part of the target only, and the shaded side
+    // it drops is exactly what the 3-D estimate needs.
+    let solid = largest_component(&segmentation, Connectivity::Eight);
+    let geometry = geometry::estimate(camera, depth, &solid, ring, &params.geometry)?;
     let plain_base_xyz = geometry::plain_point(camera, depth, pixel.x, pixel.y);
     times.geometry = t.elapsed().as_secs_f64();
     let base_xyz = geometry.centroid;

@@ -434,3 +434,131 @@ pub fn demo_scene() -> SceneSpec {
         seed: 1,
     }
 }
+
+/// One of a family of varied table-top scenes (deterministic in `index`), for
+/// evaluating the locator on many targets: the target is a cylinder, a box
+/// (turned) or a ball, 0.8-1.2 m from the base within +-23 degrees of azimuth,
+/// on a table 0-0.15 m high; the camera sits above and behind the base at a
+/// varying place; two distractors stand on the table; every fourth target is
+/// coloured close to the table, every fifth is partly hidden behind a lower
+/// distractor.
+#[must_use]
+pub fn varied_scene(index: u64) -> SceneSpec {
+    let r = |k: u64| hash01(index, 0xA11CE, k);
+    let lerp = |k: u64, a: f64, b: f64| a + (b - a) * r(k);
+    let table_z = lerp(1, 0.0, 0.15);
+    let table_colour = [
+        (120.0 + 60.0 * r(2)) as u8,
+        (100.0 + 50.0 * r(3)) as u8,
+        (70.0 + 40.0 * r(4)) as u8,
+    ];
+    let (dist, az) = (lerp(5, 0.8, 1.2), lerp(6, -0.4, 0.4));
+    let (tx, ty) = (dist * az.cos(), dist * az.sin());
+    let similar = index % 4 == 3;
+    let colour = if similar {
+        table_colour.map(|c| (f64::from(c) + lerp(7, -12.0, 12.0)).clamp(0.0, 255.0) as u8)
+    } else {
+        let hue = r(8) * 6.0;
+        let (a, b) = (200.0, 40.0);
+        let f = hue.fract();
+        let c = match hue as u32 {
+            0 => [a, b + (a - b) * f, b],
+            1 => [a - (a - b) * f, a, b],
+            2 => [b, a, b + (a - b) * f],
+            3 => [b, a - (a - b) * f, a],
+            4 => [b + (a - b) * f, b, a],
+            _ => [a, b, a - (a - b) * f],
+        };
+        c.map(|v| v as u8)
+    };
+    let target = match index % 3 {
+        0 => Object::cylinder_on(
+            tx,
+            ty,
+            table_z,
+            lerp(9, 0.025, 0.045),
+            lerp(10, 0.08, 0.2),
+            colour,
+        ),
+        1 => Object::box_on(
+            tx,
+            ty,
+            table_z,
+            Vector3::new(
+                lerp(9, 0.04, 0.09),
+                lerp(10, 0.04, 0.09),
+                lerp(11, 0.06, 0.18),
+            ),
+            lerp(12, 0.0, std::f64::consts::PI),
+            colour,
+        ),
+        _ => Object::sphere_on(tx, ty, table_z, lerp(9, 0.03, 0.05), colour),
+    };
+    let eye = Point3::new(
+        lerp(13, 0.05, 0.3),
+        lerp(14, -0.25, 0.25),
+        table_z + lerp(15, 0.6, 0.9),
+    );
+    let look = Point3::new(
+        tx + lerp(16, -0.05, 0.05),
+        ty + lerp(17, -0.05, 0.05),
+        table_z,
+    );
+    let camera = Camera::new(
+        640,
+        480,
+        600.0,
+        600.0,
+        319.5,
+        239.5,
+        0.001,
+        crate::camera::look_at(&eye, &look),
+    )
+    .expect("a valid camera");
+    let mut objects = vec![target];
+    // Two distractors at least 0.15 m from the target.
+    for k in 0..2u64 {
+        let ang = lerp(20 + k, 0.0, std::f64::consts::TAU);
+        let rad = lerp(22 + k, 0.15, 0.3);
+        let (x, y) = (tx + rad * ang.cos(), ty + rad * ang.sin());
+        let col = [
+            (255.0 * r(24 + k)) as u8,
+            (255.0 * r(26 + k)) as u8,
+            (255.0 * r(28 + k)) as u8,
+        ];
+        objects.push(if k == 0 {
+            Object::box_on(x, y, table_z, Vector3::new(0.07, 0.05, 0.1), ang, col)
+        } else {
+            Object::cylinder_on(x, y, table_z, 0.03, 0.14, col)
+        });
+    }
+    if index % 5 == 4 {
+        // A low box between the camera and the target, off to one side.
+        let toward = Vector3::new(eye.x - tx, eye.y - ty, 0.0).normalize();
+        let side = Vector3::new(-toward.y, toward.x, 0.0);
+        let p = Point3::new(tx, ty, 0.0) + toward * 0.11 + side * 0.04;
+        let h = 0.5 * target.height();
+        objects.push(Object::box_on(
+            p.x,
+            p.y,
+            table_z,
+            Vector3::new(0.05, 0.05, h),
+            0.3,
+            [200, 200, 190],
+        ));
+    }
+    SceneSpec {
+        camera,
+        table: Table {
+            height: table_z,
+            centre: (tx - 0.1, ty),
+            half: (0.5, 0.6),
+            colour: table_colour,
+        },
+        objects,
+        target: 0,
+        light: Vector3::new(lerp(30, -0.5, 0.5), lerp(31, -0.5, 0.5), 1.0),
+        depth_noise: true,
+        seed: index,
+    }
+}
