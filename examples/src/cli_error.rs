@@ -26,6 +26,11 @@ impl CliError {
         }
     }
 
+    /// The message.
+    pub(crate) fn message(&self) -> &str {
+        &self.message
+    }
+
     /// Prints the error as one line and gives the exit code.
     pub(crate) fn report(&self) -> ExitCode {
         let one_line = self.message.replace('\n', " ");

@@ -8,6 +8,7 @@ mod cli_error;
 mod cmd;
 mod io;
 mod plot;
+mod viz;
 
 use std::process::ExitCode;
 
@@ -36,6 +37,10 @@ enum Command {
     Ik(cmd::ik::Args),
     /// Plan the two-stage grasp motion to a grasp point and write PLAN.json.
     Plan(cmd::plan::Args),
+    /// Locate the boxed target in a colour + depth frame: its grasp point.
+    Locate(cmd::locate::Args),
+    /// Run the whole job on the embedded demo scene (no files needed).
+    Demo(cmd::demo::Args),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -45,6 +50,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Segment(args) => cmd::segment::run(&args),
         Command::Ik(args) => cmd::ik::run(&args),
         Command::Plan(args) => cmd::plan::run(&args),
+        Command::Locate(args) => cmd::locate::run(&args),
+        Command::Demo(args) => cmd::demo::run(&args),
     }
 }
 

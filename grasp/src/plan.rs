@@ -27,6 +27,8 @@ pub struct ObstacleParams {
     pub min_height: f64,
     /// At most this many balls, the nearest to the target first (300).
     pub max_points: usize,
+    /// Points this close to the target's box count as the target's, metres (0.03).
+    pub target_gap: f64,
 }
 
 impl Default for ObstacleParams {
@@ -37,6 +39,7 @@ impl Default for ObstacleParams {
             radius: 0.02,
             min_height: 0.02,
             max_points: 300,
+            target_gap: 0.03,
         }
     }
 }
@@ -63,8 +66,18 @@ pub fn scene_of(
             normal: g.support.normal,
         },
     ];
-    // Other objects: depth points on the support, outside the (grown) target mask.
+    // Other objects: depth points on the support, outside the (grown) target mask
+    // and farther than `target_gap` from the target's box (closer points are its
+    // own edges: flying pixels, the part the mask missed).
     let grown = dilate(&located.mask, 6);
+    let (sy, cy) = g.yaw.sin_cos();
+    let near_target = |p: &Point3<f64>| {
+        let d = p - g.centroid;
+        let (a, b) = (cy * d.x + sy * d.y, -sy * d.x + cy * d.y);
+        a.abs() < ha + params.target_gap
+            && b.abs() < hb + params.target_gap
+            && d.z.abs() < 0.5 * g.height + params.target_gap
+    };
     let mut voxels = std::collections::BTreeMap::new();
     let stride = params.stride.max(1);
     for v in (0..camera.height).step_by(stride as usize) {
@@ -76,7 +89,7 @@ pub fn scene_of(
                 continue;
             };
             let p = base_point(camera, u, v, z);
-            if g.support.height_of(&p) < params.min_height {
+            if g.support.height_of(&p) < params.min_height || near_target(&p) {
                 continue;
             }
             let key = (p.coords / params.voxel).map(|c| c.floor() as i64);

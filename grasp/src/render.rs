@@ -439,7 +439,8 @@ pub fn demo_scene() -> SceneSpec {
 /// evaluating the locator on many targets: the target is a cylinder, a box
 /// (turned) or a ball, 0.8-1.2 m from the base within +-23 degrees of azimuth,
 /// on a table 0-0.15 m high; the camera sits above and behind the base at a
-/// varying place; two distractors stand on the table; every fourth target is
+/// varying place; two distractors stand on the table out of the camera's line
+/// of sight to the target; every fourth target is
 /// coloured close to the table, every fifth is partly hidden behind a lower
 /// distractor.
 #[must_use]
@@ -516,10 +517,23 @@ pub fn varied_scene(index: u64) -> SceneSpec {
     )
     .expect("a valid camera");
     let mut objects = vec![target];
-    // Two distractors at least 0.15 m from the target.
+    // Two distractors 0.15-0.3 m from the target, kept out of the camera's line
+    // of sight to it (occlusion is what every fifth scene adds, on purpose).
+    let in_sight = |x: f64, y: f64| {
+        let (ex, ey) = (eye.x - tx, eye.y - ty);
+        let along = ((x - tx) * ex + (y - ty) * ey) / (ex * ex + ey * ey);
+        let (px, py) = (tx + along * ex, ty + along * ey);
+        along > 0.0 && (x - px).hypot(y - py) < 0.12
+    };
     for k in 0..2u64 {
-        let ang = lerp(20 + k, 0.0, std::f64::consts::TAU);
         let rad = lerp(22 + k, 0.15, 0.3);
+        let mut ang = lerp(20 + k, 0.0, std::f64::consts::TAU);
+        for _ in 0..8 {
+            if !in_sight(tx + rad * ang.cos(), ty + rad * ang.sin()) {
+                break;
+            }
+            ang += 0.8;
+        }
         let (x, y) = (tx + rad * ang.cos(), ty + rad * ang.sin());
         let col = [
             (255.0 * r(24 + k)) as u8,

@@ -166,7 +166,7 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
 }
 
 /// PLAN.json: `{"joints", "samples": [{"t", "q", "qd", "qdd", "segment"}], "segments": [{"name", "t0", "t1"}]}`.
-fn plan_json(plan: &Plan, dt: f64) -> Result<Value, CliError> {
+pub(crate) fn plan_json(plan: &Plan, dt: f64) -> Result<Value, CliError> {
     let s = plan.sample(dt).map_err(|e| bad(e.to_string()))?;
     let samples: Vec<Value> = (0..s.len())
         .map(|i| {
