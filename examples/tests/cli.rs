@@ -579,3 +579,211 @@ fn plan_bad_input_exits_2() {
         assert_error(&grasp(&all), 2, needle);
     }
 }
+
+#[test]
+fn demo_then_locate_on_its_files() {
+    let dir = tmp("demo");
+    let run = grasp(&["demo", "--out", dir.to_str().unwrap()]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report = json(&run);
+    assert!(report["error_3d_mm"].as_f64().unwrap() < 8.0, "{report}");
+    for f in [
+        "color.png",
+        "depth.png",
+        "camera.json",
+        "fig11.png",
+        "fig13.png",
+        "plan.json",
+    ] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let b: Vec<u64> = report["box"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    let bx = format!("{},{},{},{}", b[0], b[1], b[2], b[3]);
+    let (c, d, cam) = (
+        dir.join("color.png"),
+        dir.join("depth.png"),
+        dir.join("camera.json"),
+    );
+    let viz = dir.join("viz.png");
+    let out = dir.join("out.json");
+    let args = [
+        "locate",
+        "--color",
+        c.to_str().unwrap(),
+        "--depth",
+        d.to_str().unwrap(),
+        "--camera",
+        cam.to_str().unwrap(),
+        "--box",
+        &bx,
+        "--viz",
+        viz.to_str().unwrap(),
+        "--json",
+        out.to_str().unwrap(),
+    ];
+    let run = grasp(&args);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v = json(&run);
+    for k in [
+        "pixel",
+        "camera_xyz",
+        "base_xyz",
+        "height_m",
+        "yaw_rad",
+        "mask_pixels",
+        "threshold",
+    ] {
+        assert!(!v[k].is_null(), "{k} missing: {v}");
+    }
+    let e: Vec<f64> = v["base_xyz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let t: Vec<f64> = report["true_centroid_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        e.iter().zip(&t).all(|(a, b)| (a - b).abs() < 0.008),
+        "{e:?} vs {t:?}"
+    );
+    assert!(viz.exists() && out.exists());
+    // Batch: a manifest of two rows, sharded.
+    let manifest = dir.join("m.csv");
+    std::fs::write(&manifest, format!("name,color,depth,camera,x,y,w,h\na,color.png,depth.png,camera.json,{}\nb,color.png,depth.png,camera.json,{}\n", bx, bx)).unwrap();
+    let bdir = dir.join("batch");
+    let run = grasp(&[
+        "locate",
+        "--batch",
+        manifest.to_str().unwrap(),
+        "--out",
+        bdir.to_str().unwrap(),
+        "--shard",
+        "1/2",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(bdir.join("b.json").exists() && !bdir.join("a.json").exists());
+}
+
+#[test]
+fn locate_bad_input_exits_2() {
+    let dir = tmp("demo-bad");
+    assert!(
+        grasp(&["demo", "--out", dir.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let (c, d, cam) = (
+        dir.join("color.png"),
+        dir.join("depth.png"),
+        dir.join("camera.json"),
+    );
+    let (c, d, cam) = (
+        c.to_str().unwrap(),
+        d.to_str().unwrap(),
+        cam.to_str().unwrap(),
+    );
+    let bad_cam = dir.join("bad-camera.json");
+    std::fs::write(&bad_cam, r#"{"width": 640, "height": 480, "fx": 600, "fy": null, "cx": 319.5, "cy": 239.5, "depth_scale": 0.001}"#).unwrap();
+    let small_cam = dir.join("small-camera.json");
+    std::fs::write(&small_cam, r#"{"width": 320, "height": 240, "fx": 600, "fy": 600, "cx": 159.5, "cy": 119.5, "depth_scale": 0.001}"#).unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "--color",
+                "missing.png",
+                "--depth",
+                d,
+                "--camera",
+                cam,
+                "--box",
+                "1,1,5,5",
+            ],
+            "cannot open image",
+        ),
+        (
+            vec![
+                "--color",
+                c,
+                "--depth",
+                c,
+                "--camera",
+                cam,
+                "--box",
+                "260,170,60,100",
+            ],
+            "16-bit",
+        ),
+        (
+            vec![
+                "--color",
+                c,
+                "--depth",
+                d,
+                "--camera",
+                bad_cam.to_str().unwrap(),
+                "--box",
+                "260,170,60,100",
+            ],
+            "fy",
+        ),
+        (
+            vec![
+                "--color",
+                c,
+                "--depth",
+                d,
+                "--camera",
+                small_cam.to_str().unwrap(),
+                "--box",
+                "260,170,60,100",
+            ],
+            "expected 320x240",
+        ),
+        (
+            vec![
+                "--color",
+                c,
+                "--depth",
+                d,
+                "--camera",
+                cam,
+                "--box",
+                "900,10,20,20",
+            ],
+            "box",
+        ),
+        (
+            vec![
+                "--color", c, "--depth", d, "--camera", cam, "--box", "1,2,3",
+            ],
+            "X,Y,W,H",
+        ),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["locate"];
+        all.extend(args);
+        assert_error(&grasp(&all), 2, needle);
+    }
+}

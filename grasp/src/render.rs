@@ -268,7 +268,9 @@ impl SceneSpec {
         let o = cam.centre_in_base();
         // With dc.z = 1, the ray parameter t is the camera-frame depth.
         let d = cam.base_from_camera.rotation * dc;
-        let mut best: Option<(f64, Vector3<f64>, [u8; 3], u32, (f64, f64))> = None;
+        // (ray parameter, normal, albedo, object id, texture coordinates)
+        type Candidate = (f64, Vector3<f64>, [u8; 3], u32, (f64, f64));
+        let mut best: Option<Candidate> = None;
         let mut consider = |t: f64, n: Vector3<f64>, col: [u8; 3], id: u32, tex: (f64, f64)| {
             if t > 1e-9 && best.is_none_or(|b| t < b.0) {
                 best = Some((t, n, col, id, tex));
@@ -349,12 +351,14 @@ impl SceneSpec {
                     let mut other = z;
                     for (du, dv) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
                         let (nu, nv) = (i64::from(u) + du, i64::from(v) + dv);
-                        if nu >= 0 && nv >= 0 && nu < i64::from(w) && nv < i64::from(h) {
-                            if let Some(nh) = hits[(nv as u32 * w + nu as u32) as usize] {
-                                if (nh.z - z).abs() > (other - z).abs() {
-                                    other = nh.z;
-                                }
-                            }
+                        if nu >= 0
+                            && nv >= 0
+                            && nu < i64::from(w)
+                            && nv < i64::from(h)
+                            && let Some(nh) = hits[(nv as u32 * w + nu as u32) as usize]
+                            && (nh.z - z).abs() > (other - z).abs()
+                        {
+                            other = nh.z;
                         }
                     }
                     let edge = (other - z).abs() > 0.02;

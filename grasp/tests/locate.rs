@@ -1,26 +1,23 @@
 //! Locating rendered targets.
 
 use grasp::grabcut::Rect;
-use grasp::render::demo_scene;
-use grasp::{LocateParams, locate};
+use grasp::render::{DepthImage, demo_scene, varied_scene};
+use grasp::{Error, LocateParams, locate};
 
-/// The operator's box: the target's visible extent grown by `grow` on each side.
-pub(crate) fn operator_box(b: (u32, u32, u32, u32), grow: f64, w: u32, h: u32) -> Rect {
+/// The operator's box: the target's visible extent grown by 15 % on each side.
+pub(crate) fn operator_box(b: (u32, u32, u32, u32), w: u32, h: u32) -> Rect {
     let (x, y, bw, bh) = b;
-    let (gx, gy) = ((f64::from(bw) * grow) as u32, (f64::from(bh) * grow) as u32);
+    let (gx, gy) = (bw * 15 / 100 + 2, bh * 15 / 100 + 2);
     let x0 = x.saturating_sub(gx);
     let y0 = y.saturating_sub(gy);
-    let x1 = (x + bw + gx).min(w);
-    let y1 = (y + bh + gy).min(h);
-    Rect::new(x0, y0, x1 - x0, y1 - y0)
+    Rect::new(x0, y0, (x + bw + gx).min(w) - x0, (y + bh + gy).min(h) - y0)
 }
 
 #[test]
-fn the_demo_bottle_is_found_within_8_mm() {
+fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
     let spec = demo_scene();
     let r = spec.render();
-    let b = r.target_box.expect("the bottle is visible");
-    let rect = operator_box(b, 0.15, spec.camera.width, spec.camera.height);
+    let rect = operator_box(r.target_box.unwrap(), 640, 480);
     let found = locate(
         &r.color,
         &r.depth,
@@ -30,11 +27,140 @@ fn the_demo_bottle_is_found_within_8_mm() {
     )
     .unwrap();
     let err = found.base_xyz - r.target_centroid;
-    let plain = found.plain_base_xyz.unwrap() - r.target_centroid;
-    println!(
-        "ours {err:?} plain {plain:?} height {} yaw {} times {:?}",
-        found.geometry.height, found.geometry.yaw, found.times
-    );
     assert!(err.iter().all(|e| e.abs() < 0.008), "{err:?}");
-    assert!((found.geometry.height - 0.10).abs() < 0.008);
+    assert!(
+        (found.geometry.height - 0.10).abs() < 0.008,
+        "{}",
+        found.geometry.height
+    );
+    assert!(found.geometry.support_fitted);
+    // The paper's plain point (the first surface the centroid ray meets) is short.
+    let plain = found.plain_base_xyz.unwrap() - r.target_centroid;
+    assert!(plain.norm() > 0.02, "{plain:?}");
+    // Same input, same output.
+    let again = locate(
+        &r.color,
+        &r.depth,
+        &spec.camera,
+        rect,
+        &LocateParams::default(),
+    )
+    .unwrap();
+    assert_eq!(found.base_xyz, again.base_xyz);
+    assert_eq!(found.mask, again.mask);
+}
+
+#[test]
+fn varied_scenes_meet_the_papers_8_mm_bound() {
+    // Shapes, poses, table-coloured targets (3, 7, 11) and occluded ones (4, 9).
+    for i in 0..12 {
+        let spec = varied_scene(i);
+        let r = spec.render();
+        let rect = operator_box(r.target_box.unwrap(), 640, 480);
+        let found = locate(
+            &r.color,
+            &r.depth,
+            &spec.camera,
+            rect,
+            &LocateParams::default(),
+        )
+        .unwrap();
+        let err = found.base_xyz - r.target_centroid;
+        assert!(err.iter().all(|e| e.abs() < 0.008), "scene {i}: {err:?}");
+        assert!(
+            (found.geometry.height - spec.objects[0].height()).abs() < 0.01,
+            "scene {i}"
+        );
+    }
+}
+
+#[test]
+fn a_turned_box_gives_the_yaw_of_its_narrow_side() {
+    let mut spec = demo_scene();
+    let yaw: f64 = 0.5;
+    let z0 = spec.table.height;
+    spec.objects[0] = grasp::render::Object::box_on(
+        1.02,
+        0.27,
+        z0,
+        nalgebra::Vector3::new(0.12, 0.04, 0.10),
+        yaw,
+        [40, 140, 60],
+    );
+    let r = spec.render();
+    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let found = locate(
+        &r.color,
+        &r.depth,
+        &spec.camera,
+        rect,
+        &LocateParams::default(),
+    )
+    .unwrap();
+    // The narrow side is the box's own y axis: yaw + pi/2, modulo pi.
+    let want = yaw + std::f64::consts::FRAC_PI_2;
+    let d = (found.geometry.yaw - want).rem_euclid(std::f64::consts::PI);
+    let d = d.min(std::f64::consts::PI - d);
+    assert!(d < 0.15, "yaw {} want {want} (mod pi)", found.geometry.yaw);
+}
+
+#[test]
+fn bad_frames_are_typed_errors() {
+    let spec = demo_scene();
+    let r = spec.render();
+    let p = LocateParams::default();
+    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let small = DepthImage::new(320, 240);
+    assert!(matches!(
+        locate(&r.color, &small, &spec.camera, rect, &p),
+        Err(Error::SizeMismatch { .. })
+    ));
+    let empty = DepthImage::new(640, 480);
+    let e = locate(&r.color, &empty, &spec.camera, rect, &p).unwrap_err();
+    assert!(
+        matches!(e, Error::NoDepth { .. } | Error::Segmentation(_)),
+        "{e}"
+    );
+    let mut rgb_only = LocateParams::default();
+    rgb_only.depth_in_segmentation = false;
+    assert!(matches!(
+        locate(&r.color, &empty, &spec.camera, rect, &rgb_only),
+        Err(Error::NoDepth { .. })
+    ));
+    assert!(matches!(
+        locate(
+            &r.color,
+            &r.depth,
+            &spec.camera,
+            Rect::new(700, 10, 20, 20),
+            &p
+        ),
+        Err(Error::Segmentation(_))
+    ));
+    assert!(matches!(
+        locate(
+            &r.color,
+            &r.depth,
+            &spec.camera,
+            Rect::new(10, 10, 0, 20),
+            &p
+        ),
+        Err(Error::Segmentation(_))
+    ));
+    assert!(matches!(
+        locate(
+            &r.color,
+            &r.depth,
+            &spec.camera,
+            Rect::new(0, 0, 640, 480),
+            &p
+        ),
+        Err(Error::Segmentation(_))
+    ));
+    let mut cam = spec.camera.clone();
+    cam.fx = f64::NAN;
+    assert!(matches!(
+        locate(&r.color, &r.depth, &cam, rect, &p),
+        Err(Error::Camera(_))
+    ));
 }
