@@ -13,9 +13,9 @@
 //!    object behind is cut off by its depth step).
 //! 2. The support plane: RANSAC over the depth points in a ring around the box
 //!    (outside the dilated mask), keeping only planes within 30 degrees of
-//!    horizontal (the base frame is z up), refined by least squares on the
-//!    inliers. Without enough ring points, a horizontal plane under the target's
-//!    lowest points.
+//!    horizontal (the base frame is z up; see [`GeometryParams::up`] when it is
+//!    not known), refined by least squares on the inliers. Without enough ring
+//!    points, a horizontal plane under the target's lowest points.
 //! 3. The target stands on that plane: its height d is the 99th percentile of
 //!    its points' heights above the plane, and its centroid lies d / 2 above it.
 //! 4. Horizontally, in the plane's coordinates `v` (away from the camera) and
@@ -86,6 +86,11 @@ pub struct GeometryParams {
     pub plane_tolerance: f64,
     /// Points closer than this to the support are not the target's, metres (0.005).
     pub min_height: f64,
+    /// The base frame's up direction, which the support's normal must be within
+    /// 30 degrees of: base z by default. `None` when the base frame is not known
+    /// to be level (e.g. no camera-to-base transform): the ring's dominant plane
+    /// is taken, and without one, a plane facing the camera's up (-y).
+    pub up: Option<Vector3<f64>>,
 }
 
 impl Default for GeometryParams {
@@ -94,6 +99,7 @@ impl Default for GeometryParams {
             erode: 2,
             plane_tolerance: 0.005,
             min_height: 0.005,
+            up: Some(Vector3::z()),
         }
     }
 }
@@ -238,9 +244,14 @@ impl SplitMix {
     }
 }
 
-/// RANSAC plane through `pts` with normal within 30 degrees of base z, refined
+/// RANSAC plane through `pts` with normal within 30 degrees of `up` (if given), refined
 /// on its inliers; `None` without a plane holding a quarter of the points.
-pub(crate) fn fit_support(pts: &[Point3<f64>], tol: f64, towards: &Point3<f64>) -> Option<Plane> {
+pub(crate) fn fit_support(
+    pts: &[Point3<f64>],
+    tol: f64,
+    towards: &Point3<f64>,
+    up: Option<Vector3<f64>>,
+) -> Option<Plane> {
     if pts.len() < 30 {
         return None;
     }
@@ -252,7 +263,7 @@ pub(crate) fn fit_support(pts: &[Point3<f64>], tol: f64, towards: &Point3<f64>) 
         let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-12) else {
             continue;
         };
-        if n.z.abs() < 30f64.to_radians().cos() {
+        if up.is_some_and(|u| n.dot(&u).abs() < 30f64.to_radians().cos()) {
             continue;
         }
         let plane = Plane {
@@ -363,13 +374,17 @@ pub fn estimate(
         }
     }
     let eye = cam.centre_in_base();
-    let fitted = fit_support(&ring_pts, params.plane_tolerance, &eye);
+    let fitted = fit_support(&ring_pts, params.plane_tolerance, &eye, params.up);
     let support = fitted.unwrap_or_else(|| {
-        let mut zs: Vec<f64> = pts.iter().map(|p| p.z).collect();
-        let z = quantile(&mut zs, 0.01);
+        let up = params
+            .up
+            .unwrap_or_else(|| cam.base_from_camera.rotation * -Vector3::y())
+            .normalize();
+        let mut hs: Vec<f64> = pts.iter().map(|p| up.dot(&p.coords)).collect();
+        let low = quantile(&mut hs, 0.01);
         Plane {
-            point: Point3::new(pts[0].x, pts[0].y, z),
-            normal: Vector3::z(),
+            point: Point3::from(pts[0].coords + up * (low - up.dot(&pts[0].coords))),
+            normal: up,
         }
     });
     let n = support.normal;

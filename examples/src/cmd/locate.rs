@@ -48,13 +48,16 @@ fn bad(m: impl Into<String>) -> CliError {
     CliError::usage(m)
 }
 
-/// Reads camera.json.
-pub(crate) fn read_camera(path: &Path) -> Result<Camera, CliError> {
+/// Reads camera.json; the flag says whether it gives `base_from_camera` (if
+/// not, the base frame is the camera's and "up" is unknown).
+pub(crate) fn read_camera(path: &Path) -> Result<(Camera, bool), CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("cannot read camera {}: {e}", path.display())))?;
     let v: Value = serde_json::from_str(&text)
         .map_err(|e| bad(format!("camera {}: not JSON: {e}", path.display())))?;
-    Camera::from_json(&v).map_err(|e| bad(format!("{}: {e}", path.display())))
+    let cam = Camera::from_json(&v).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    let mounted = v.get("base_from_camera").is_some_and(|t| !t.is_null());
+    Ok((cam, mounted))
 }
 
 /// The output keys of DESIGN.md plus `yaw_rad` and a few more.
@@ -84,9 +87,12 @@ fn one(
 ) -> Result<(Located, grasp::image::RgbImage, Camera), CliError> {
     let rgb = read_rgb(color)?;
     let d = read_depth16(depth)?;
-    let cam = read_camera(camera)?;
-    let found =
-        locate(&rgb, &d, &cam, rect, &LocateParams::default()).map_err(|e| bad(e.to_string()))?;
+    let (cam, mounted) = read_camera(camera)?;
+    let mut params = LocateParams::default();
+    if !mounted {
+        params.geometry.up = None;
+    }
+    let found = locate(&rgb, &d, &cam, rect, &params).map_err(|e| bad(e.to_string()))?;
     Ok((found, rgb, cam))
 }
 
