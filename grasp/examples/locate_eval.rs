@@ -7,7 +7,6 @@
 //! cargo run --release -p boxgrasp --example locate_eval -- [N]
 //! ```
 
-use grasp::grabcut::Rect;
 use grasp::render::varied_scene;
 use grasp::{LocateParams, locate};
 
@@ -31,19 +30,10 @@ fn main() {
         let mut spec = varied_scene(i);
         spec.depth_noise = std::env::var("NOISE").map_or(true, |v| v != "0");
         let r = spec.render();
-        let Some((x, y, w, h)) = r.target_box else {
+        let Some(rect) = r.operator_box(0.15) else {
             println!("| {i} | - | target not visible | - | - |");
             continue;
         };
-        let (gx, gy) = (w * 15 / 100 + 2, h * 15 / 100 + 2);
-        let x0 = x.saturating_sub(gx);
-        let y0 = y.saturating_sub(gy);
-        let rect = Rect::new(
-            x0,
-            y0,
-            (x + w + gx).min(640) - x0,
-            (y + h + gy).min(480) - y0,
-        );
         let t = std::time::Instant::now();
         let found = match locate(
             &r.color,
@@ -118,18 +108,10 @@ fn main() {
 }
 
 /// Writes colour | GrabCut mask | final mask side by side for scene `i` into `dir`.
-#[allow(dead_code)]
 fn dump(i: u64, dir: &str) {
     let spec = varied_scene(i);
     let r = spec.render();
-    let (x, y, w, h) = r.target_box.unwrap();
-    let (gx, gy) = (w * 15 / 100 + 2, h * 15 / 100 + 2);
-    let rect = Rect::new(
-        x.saturating_sub(gx),
-        y.saturating_sub(gy),
-        w + 2 * gx,
-        h + 2 * gy,
-    );
+    let rect = r.operator_box(0.15).expect("the target is visible");
     let f = locate(
         &r.color,
         &r.depth,

@@ -236,6 +236,26 @@ pub struct Rendered {
 
 const NONE: u32 = u32::MAX;
 
+impl Rendered {
+    /// The box an operator would draw round the target: its visible extent
+    /// grown by `grow` (a fraction of its size) plus 2 pixels on every side,
+    /// clipped to the image; `None` if the target is not visible.
+    #[must_use]
+    pub fn operator_box(&self, grow: f64) -> Option<grabcut::Rect> {
+        let (x, y, w, h) = self.target_box?;
+        let (iw, ih) = self.color.dimensions();
+        let gx = (f64::from(w) * grow) as u32 + 2;
+        let gy = (f64::from(h) * grow) as u32 + 2;
+        let (x0, y0) = (x.saturating_sub(gx), y.saturating_sub(gy));
+        Some(grabcut::Rect::new(
+            x0,
+            y0,
+            (x + w + gx).min(iw) - x0,
+            (y + h + gy).min(ih) - y0,
+        ))
+    }
+}
+
 /// A uniform number in [0, 1) from a hash of the inputs (SplitMix64 finaliser).
 fn hash01(a: u64, b: u64, c: u64) -> f64 {
     let mut z = a
@@ -392,6 +412,21 @@ impl SceneSpec {
     }
 }
 
+/// A 640x480 camera (f = 600 px, millimetre depth) at `eye` looking at `look`.
+fn vga_camera(eye: &Point3<f64>, look: &Point3<f64>) -> Camera {
+    Camera::new(
+        640,
+        480,
+        600.0,
+        600.0,
+        319.5,
+        239.5,
+        0.001,
+        crate::camera::look_at(eye, look),
+    )
+    .expect("a 640x480 camera with f = 600 px is valid")
+}
+
 /// The demo scene, like the paper's: a green bottle on a table about 1 m in
 /// front of the arm (its centroid at the paper's grasp point (1.02, 0.27, 0.12) m,
 /// 0.10 m tall), a red box and a blue ball beside it, seen by a 640x480 camera on
@@ -401,17 +436,7 @@ pub fn demo_scene() -> SceneSpec {
     let table_z = 0.07;
     let eye = Point3::new(0.15, -0.05, 0.85);
     let look = Point3::new(1.0, 0.2, 0.1);
-    let camera = Camera::new(
-        640,
-        480,
-        600.0,
-        600.0,
-        319.5,
-        239.5,
-        0.001,
-        crate::camera::look_at(&eye, &look),
-    )
-    .expect("the demo camera is valid");
+    let camera = vga_camera(&eye, &look);
     SceneSpec {
         camera,
         table: Table {
@@ -509,17 +534,7 @@ pub fn varied_scene(index: u64) -> SceneSpec {
         ty + lerp(17, -0.05, 0.05),
         table_z,
     );
-    let camera = Camera::new(
-        640,
-        480,
-        600.0,
-        600.0,
-        319.5,
-        239.5,
-        0.001,
-        crate::camera::look_at(&eye, &look),
-    )
-    .expect("a valid camera");
+    let camera = vga_camera(&eye, &look);
     let mut objects = vec![target];
     // Two distractors 0.15-0.3 m from the target, kept out of the camera's line
     // of sight to it (occlusion is what every fifth scene adds, on purpose).

@@ -4,20 +4,11 @@ use grasp::grabcut::Rect;
 use grasp::render::{DepthImage, demo_scene, varied_scene};
 use grasp::{Error, LocateParams, locate};
 
-/// The operator's box: the target's visible extent grown by 15 % on each side.
-pub(crate) fn operator_box(b: (u32, u32, u32, u32), w: u32, h: u32) -> Rect {
-    let (x, y, bw, bh) = b;
-    let (gx, gy) = (bw * 15 / 100 + 2, bh * 15 / 100 + 2);
-    let x0 = x.saturating_sub(gx);
-    let y0 = y.saturating_sub(gy);
-    Rect::new(x0, y0, (x + bw + gx).min(w) - x0, (y + bh + gy).min(h) - y0)
-}
-
 #[test]
 fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
     let spec = demo_scene();
     let r = spec.render();
-    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let rect = r.operator_box(0.15).unwrap();
     let found = locate(
         &r.color,
         &r.depth,
@@ -56,7 +47,7 @@ fn varied_scenes_meet_the_papers_8_mm_bound() {
     for i in 0..12 {
         let spec = varied_scene(i);
         let r = spec.render();
-        let rect = operator_box(r.target_box.unwrap(), 640, 480);
+        let rect = r.operator_box(0.15).unwrap();
         let found = locate(
             &r.color,
             &r.depth,
@@ -88,7 +79,7 @@ fn a_turned_box_gives_the_yaw_of_its_narrow_side() {
         [40, 140, 60],
     );
     let r = spec.render();
-    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let rect = r.operator_box(0.15).unwrap();
     let found = locate(
         &r.color,
         &r.depth,
@@ -109,7 +100,7 @@ fn bad_frames_are_typed_errors() {
     let spec = demo_scene();
     let r = spec.render();
     let p = LocateParams::default();
-    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let rect = r.operator_box(0.15).unwrap();
     let small = DepthImage::new(320, 240);
     assert!(matches!(
         locate(&r.color, &small, &spec.camera, rect, &p),

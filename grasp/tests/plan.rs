@@ -5,8 +5,6 @@ use grasp::render::demo_scene;
 use grasp::trajectory::{Limits, PlanOptions, SegmentKind};
 use grasp::{Error, LocateParams, locate};
 
-use crate::locate::operator_box;
-
 fn paper_start() -> Vec<f64> {
     [0.0f64, -83.4, 110.6, -30.0, 0.0]
         .iter()
@@ -18,7 +16,7 @@ fn paper_start() -> Vec<f64> {
 fn the_demo_grasp_is_planned_clear_and_valid() {
     let spec = demo_scene();
     let r = spec.render();
-    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let rect = r.operator_box(0.15).unwrap();
     let found = locate(
         &r.color,
         &r.depth,
@@ -64,7 +62,7 @@ fn the_demo_grasp_is_planned_clear_and_valid() {
 fn a_target_out_of_reach_is_an_error() {
     let spec = demo_scene();
     let r = spec.render();
-    let rect = operator_box(r.target_box.unwrap(), 640, 480);
+    let rect = r.operator_box(0.15).unwrap();
     let mut found = locate(
         &r.color,
         &r.depth,

@@ -140,6 +140,11 @@ impl Obstacle {
 
 /// Distance from `p` to the segment `a`-`b`.
 fn point_segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+    segment_distance(&p.coords, &a.coords, &b.coords)
+}
+
+/// Distance from `p` to the segment `a`-`b` (vectors from the origin).
+pub(crate) fn segment_distance(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     let ab = b - a;
     let l2 = ab.norm_squared();
     let t = if l2 > 0.0 {

@@ -20,6 +20,7 @@
 use kinematics::{IkMode, IkOptions, SerialChain, ToolAxis};
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
+use crate::collision::segment_distance;
 use crate::error::{Error, Result, is_positive};
 use crate::limits::Limits;
 use crate::poly::Profile;
@@ -370,7 +371,7 @@ impl LineSegment {
         for i in 0..=m {
             let (q, _, _) = self.spline.eval(i as f64 / m as f64);
             let p = chain.fk(&q)?.translation.vector;
-            worst = worst.max(distance_to_line(&p, &self.from, &self.to));
+            worst = worst.max(segment_distance(&p, &self.from, &self.to));
         }
         Ok(worst)
     }
@@ -420,18 +421,6 @@ fn check_request(req: &LineRequest) -> Result<()> {
         return bad(format!("line period must be positive and finite, got {t}"));
     }
     req.orientation.check().map(|_| ())
-}
-
-/// Distance from `p` to the segment `a`-`b`.
-pub(crate) fn distance_to_line(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    let ab = b - a;
-    let l2 = ab.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
 }
 
 /// Largest absolute difference of two joint vectors.

@@ -18,10 +18,10 @@
 use kinematics::SerialChain;
 use nalgebra::{Point3, Vector3};
 
-use crate::collision::{ArmBody, CheckSet, Contact, Obstacle};
+use crate::collision::{ArmBody, CheckSet, Contact, Obstacle, segment_distance};
 use crate::error::{Error, Result, check_finite};
 use crate::limits::{DEFAULT_ACCELERATION, DEFAULT_VELOCITY, Limits, joint_name};
-use crate::line::{LineRequest, LineSegment, ToolOrientation, distance_to_line, solve_point};
+use crate::line::{LineRequest, LineSegment, ToolOrientation, solve_point};
 use crate::poly::{JointSegment, Profile, State};
 
 /// Sample period at which [`plan_grasp`] validates its plan, seconds.
@@ -455,7 +455,7 @@ impl Plan {
                 .collect();
             for q in [&mid[..], samples.q(i)] {
                 let p = chain.fk(q)?.translation.vector;
-                let d = distance_to_line(&p, &self.pre_grasp, &self.grasp);
+                let d = segment_distance(&p, &self.pre_grasp, &self.grasp);
                 v.line_deviation = v.line_deviation.max(d);
             }
         }

@@ -10,7 +10,6 @@
 
 use std::path::PathBuf;
 
-use grasp::grabcut::Rect;
 use grasp::kinematics::SerialChain;
 use grasp::render::demo_scene;
 use grasp::trajectory::PlanOptions;
@@ -37,18 +36,10 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let spec = demo_scene();
     let frame = spec.render();
     let cam = &spec.camera;
-    let (x, y, w, h) = frame
-        .target_box
-        .ok_or_else(|| fail("the demo bottle is not visible"))?;
     // The operator's box: the bottle grown by 15 % on every side.
-    let (gx, gy) = (w * 15 / 100 + 2, h * 15 / 100 + 2);
-    let (x0, y0) = (x.saturating_sub(gx), y.saturating_sub(gy));
-    let rect = Rect::new(
-        x0,
-        y0,
-        (x + w + gx).min(cam.width) - x0,
-        (y + h + gy).min(cam.height) - y0,
-    );
+    let rect = frame
+        .operator_box(0.15)
+        .ok_or_else(|| fail("the demo bottle is not visible"))?;
     let found = locate(
         &frame.color,
         &frame.depth,
