@@ -787,3 +787,184 @@ fn locate_bad_input_exits_2() {
         assert_error(&grasp(&all), 2, needle);
     }
 }
+
+/// Hostile input, one table across the subcommands: every row must exit 2 with
+/// one `error:` line naming the problem, nothing on stdout, no panic.
+#[test]
+fn hostile_invocations_exit_2_naming_the_problem() {
+    let img = disc_image("hostile-disc.png");
+    let img_s = img.to_str().unwrap().to_owned();
+    // A truncated PNG, a text file posing as an image, a depth map of another size.
+    let bytes = std::fs::read(&img).unwrap();
+    let truncated = tmp("hostile-truncated.png");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let text = tmp("hostile-text.png");
+    std::fs::write(&text, "this is not an image\n").unwrap();
+    let depth = tmp("hostile-depth.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(30, 20, image::Luma([800]))
+        .save(&depth)
+        .unwrap();
+    let bad_json = tmp("hostile-bad.json");
+    std::fs::write(&bad_json, "{\"width\": 640, ").unwrap();
+    let cam = tmp("hostile-camera.json");
+    std::fs::write(&cam, r#"{"width": 60, "height": 40, "fx": 50, "fy": 50, "cx": 30, "cy": 20, "depth_scale": 0.001}"#).unwrap();
+    let dimacs_range = tmp("hostile-range.max");
+    std::fs::write(&dimacs_range, "p max 3 1\nn 1 s\nn 3 t\na 1 9 5\n").unwrap();
+    let dimacs_neg = tmp("hostile-neg.max");
+    std::fs::write(&dimacs_neg, "p max 3 1\nn 1 s\nn 3 t\na 1 2 -7\n").unwrap();
+    let nan_targets = tmp("hostile-nan-targets.json");
+    std::fs::write(&nan_targets, r#"{"arm": {"joints": [{"type": "revolute", "d": 0, "a": 1, "alpha": 0, "qlim": [-3, 3]}]}, "mode": "position", "targets": [{"id": 0, "T": [[1,0,0,"nan"],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "q_seed": [0]}]}"#).unwrap();
+    let out = tmp("hostile-out.png");
+    let o = out.to_str().unwrap().to_owned();
+    let (tr, tx, d, bj, c) = (
+        truncated.to_str().unwrap().to_owned(),
+        text.to_str().unwrap().to_owned(),
+        depth.to_str().unwrap().to_owned(),
+        bad_json.to_str().unwrap().to_owned(),
+        cam.to_str().unwrap().to_owned(),
+    );
+    let (dr, dn, nt) = (
+        dimacs_range.to_str().unwrap().to_owned(),
+        dimacs_neg.to_str().unwrap().to_owned(),
+        nan_targets.to_str().unwrap().to_owned(),
+    );
+    let rows: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["threshold", "--image", "/nonexistent/x.png"],
+            "cannot open",
+        ),
+        (vec!["threshold", "--image", &tr], "cannot decode"),
+        (
+            vec!["segment", "--image", &tx, "--box", "1,1,5,5", "--out", &o],
+            "image",
+        ),
+        (
+            vec![
+                "segment", "--image", &img_s, "--box", "1,2,x,4", "--out", &o,
+            ],
+            "not a non-negative integer",
+        ),
+        (
+            vec![
+                "segment",
+                "--image",
+                &img_s,
+                "--box",
+                "900,900,10,10",
+                "--out",
+                &o,
+            ],
+            "box",
+        ),
+        (
+            vec![
+                "segment",
+                "--image",
+                &img_s,
+                "--box",
+                "5,5,20,20",
+                "--depth",
+                &d,
+                "--out",
+                &o,
+            ],
+            "30x20",
+        ),
+        (
+            vec![
+                "locate",
+                "--color",
+                &img_s,
+                "--depth",
+                &d,
+                "--camera",
+                &c,
+                "--box",
+                "5,5,20,20",
+            ],
+            "depth image is 30x20",
+        ),
+        (
+            vec![
+                "locate",
+                "--color",
+                &img_s,
+                "--depth",
+                &d,
+                "--camera",
+                &bj,
+                "--box",
+                "5,5,20,20",
+            ],
+            "not JSON",
+        ),
+        (vec!["ik", "--input", &bj, "--output", &o], "not JSON"),
+        (vec!["ik", "--input", &nt, "--output", &o], "target 0"),
+        (vec!["maxflow", &dr], "out of range"),
+        (vec!["maxflow", &dn], "negative capacity"),
+        (
+            vec![
+                "plan",
+                "--arm",
+                "ur10",
+                "--start",
+                "0,0,0,0,0,0",
+                "--target",
+                "1,0,0.1",
+                "--out",
+                &o,
+            ],
+            "use eod5 or an arm.json file",
+        ),
+        (
+            vec![
+                "plan", "--arm", &bj, "--start", "0", "--target", "1,0,0.1", "--out", &o,
+            ],
+            "not JSON",
+        ),
+        (
+            vec![
+                "plan", "--arm", "eod5", "--start", "0,0,0", "--target", "1,0,0.1", "--out", &o,
+            ],
+            "the arm has 5 joints",
+        ),
+        (
+            vec![
+                "plan",
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "NaN,0,0.1",
+                "--out",
+                &o,
+            ],
+            "not a finite number",
+        ),
+        (
+            vec![
+                "plan",
+                "--arm",
+                "eod5",
+                "--start",
+                "0,-1,1,0,0",
+                "--target",
+                "inf,0,0.1",
+                "--out",
+                &o,
+            ],
+            "not a finite number",
+        ),
+    ];
+    for (args, needle) in rows {
+        let run = grasp(&args);
+        let all = format!(
+            "{}{}",
+            String::from_utf8_lossy(&run.stdout),
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(!all.contains("panicked"), "{args:?}: {all}");
+        assert_error(&run, 2, needle);
+    }
+}

@@ -135,6 +135,16 @@ pub enum Error {
     /// A depth image without a single reading (every pixel 0).
     #[error("the depth image has no valid reading (every pixel is 0)")]
     NoValidDepth,
+    /// An image above the configured pixel limit, refused before any allocation.
+    #[error("the image is {width}x{height} = {} pixels, above the limit of {limit} (GrabCutParams::max_pixels)", u64::from(*width) * u64::from(*height))]
+    ImageTooLarge {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// The limit, pixels.
+        limit: u64,
+    },
     /// A parameter out of its range.
     #[error("invalid parameter {name}: {value}")]
     InvalidParameter {

@@ -197,6 +197,11 @@ pub struct GrabCutParams {
     pub depth_in_boundary: bool,
     /// What the depth feature measures.
     pub depth_feature: DepthFeature,
+    /// Largest image accepted, pixels (4096 x 4096 = 16 777 216). Larger images
+    /// are refused up front with [`Error::ImageTooLarge`]: GrabCut holds about
+    /// 100 bytes a pixel (features, labels, the graph), so this bounds its memory
+    /// (measured peak: see the crate README).
+    pub max_pixels: u64,
 }
 
 /// The depth feature of the RGB-D mode.
@@ -228,6 +233,7 @@ impl Default for GrabCutParams {
             depth_weight: 1000.0,
             depth_in_boundary: true,
             depth_feature: DepthFeature::AboveSupport,
+            max_pixels: 4096 * 4096,
         }
     }
 }
@@ -364,6 +370,7 @@ impl Segmentation {
 /// [`Error::NoForeground`] (no foreground pixel), [`Error::DimensionMismatch`]
 /// (depth or mask of another size), [`Error::InvalidLabel`] (a mask value above
 /// 3), [`Error::NoValidDepth`] (a depth image without any reading),
+/// [`Error::ImageTooLarge`] (more pixels than `params.max_pixels`),
 /// [`Error::InvalidParameter`] (zero components, a non-finite gamma or depth
 /// weight, an empty image).
 pub fn grabcut<C, D>(
@@ -389,6 +396,13 @@ fn check_params(p: &GrabCutParams, width: u32, height: u32) -> Result<()> {
     let bad = |name: &'static str, value: f64| Err(Error::InvalidParameter { name, value });
     if width == 0 || height == 0 {
         return bad("image size", 0.0);
+    }
+    if u64::from(width) * u64::from(height) > p.max_pixels {
+        return Err(Error::ImageTooLarge {
+            width,
+            height,
+            limit: p.max_pixels,
+        });
     }
     if p.components == 0 || p.components > 16 {
         return bad("components", p.components as f64);

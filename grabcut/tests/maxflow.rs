@@ -416,6 +416,14 @@ fn dimacs_errors_name_the_line() {
         ("p max 3 0\nn 1 s\nn 1 t\n", 0, "same node"),
         ("p max 3 0\nq\n", 2, "unknown line"),
         ("p min 3 0\n", 1, "expected 'p max"),
+        // Found by the dimacs fuzz target: a header declaring 888 888 818 arcs
+        // made the reader reserve gigabytes before reading any.
+        (
+            "\tp\t\t\tmax \t\t\t \t\t\t\t \t8888\t888888818\n",
+            0,
+            "no source",
+        ),
+        ("p max 100000000 0\nn 1 s\nn 2 t\n", 1, "above the limit"),
     ];
     for (text, line, needle) in cases {
         match dimacs::read(text.as_bytes()) {
@@ -460,4 +468,26 @@ fn dimacs_grid_detection() {
     let bad = "p max 8 1\nn 7 s\nn 8 t\na 1 6 1\n";
     let p = dimacs::read(bad.as_bytes()).unwrap();
     assert!(dimacs::to_grid::<i32>(&p).is_err());
+}
+
+#[test]
+fn sizes_past_32_bit_indices_and_non_grids_are_refused_up_front() {
+    // Refused before allocating: these would need tens of GB.
+    let mut g: Graph<i32> = Graph::new();
+    assert!(matches!(
+        g.try_add_nodes(u32::MAX as usize),
+        Err(Error::TooLarge { .. })
+    ));
+    assert!(matches!(
+        GridGraph::<i32>::new_2d(70_000, 70_000, GridConnectivity::Eight),
+        Err(Error::TooLarge { .. })
+    ));
+    // Node 1 joined to node 3 and node 2 to node 3 with different offsets per row: no grid.
+    let p =
+        dimacs::read("p max 5 3\nn 4 s\nn 5 t\na 1 2 1\na 1 3 1\na 2 1 1\n".as_bytes()).unwrap();
+    assert!(
+        matches!(dimacs::to_grid::<i32>(&p), Err(Error::NotAGrid { .. })),
+        "{:?}",
+        dimacs::to_grid::<i32>(&p).err()
+    );
 }

@@ -274,3 +274,17 @@ fn degenerate_images_do_not_panic() {
     let two = RgbImage::from_fn(2, 1, |x, _| Rgb([x as u8 * 255, 0, 0]));
     grabcut(&two, no_depth(), Init::Rect(Rect::new(1, 0, 1, 1)), &p).unwrap();
 }
+
+#[test]
+fn an_image_above_the_pixel_limit_is_refused() {
+    let img = RgbImage::from_pixel(64, 64, Rgb([10, 20, 30]));
+    let mut p = GrabCutParams::default();
+    p.max_pixels = 64 * 63;
+    let e = grabcut::<Vec<u8>, Vec<u16>>(&img, None, Init::Rect(Rect::new(8, 8, 20, 20)), &p)
+        .unwrap_err();
+    assert!(
+        matches!(e, Error::ImageTooLarge { width: 64, height: 64, limit } if limit == 64 * 63),
+        "{e}"
+    );
+    assert!(e.to_string().contains("max_pixels"));
+}

@@ -31,23 +31,9 @@ pub enum Error {
         /// Pixels in the mask.
         pixels: usize,
     },
-    /// A parameter outside its range.
-    #[error("invalid parameter {name} = {value}")]
-    InvalidParameter {
-        /// Its name.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
     /// From segmentation.
     #[error(transparent)]
     Segmentation(#[from] grabcut::Error),
-    /// From thresholding and moments.
-    #[error(transparent)]
-    Binarize(#[from] binarize::Error),
-    /// From the arm model.
-    #[error(transparent)]
-    Kinematics(#[from] kinematics::Error),
     /// From planning (unreachable target, collision, limits...).
     #[error(transparent)]
     Trajectory(#[from] trajectory::Error),

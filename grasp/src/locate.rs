@@ -103,7 +103,8 @@ fn region_of_interest(rect: Rect, w: u32, h: u32) -> Rect {
 /// Locates the target in `rect` (module docs).
 ///
 /// # Errors
-/// [`Error::Camera`] for an invalid camera; [`Error::SizeMismatch`] when the
+/// [`Error::Camera`] for an invalid camera; [`Error::Segmentation`] with
+/// `ImageTooLarge` above `params.grabcut.max_pixels`; [`Error::SizeMismatch`] when the
 /// colour image, the depth image and the camera differ in size; from GrabCut:
 /// an empty box, a box outside the image, a box leaving no background
 /// ([`Error::Segmentation`]); [`Error::NoTarget`] when nothing survives the
@@ -129,6 +130,14 @@ pub fn locate(
             })
         }
     };
+    let pixels = u64::from(camera.width) * u64::from(camera.height);
+    if pixels > params.grabcut.max_pixels {
+        return Err(Error::Segmentation(grabcut::Error::ImageTooLarge {
+            width: camera.width,
+            height: camera.height,
+            limit: params.grabcut.max_pixels,
+        }));
+    }
     size("the colour image", color.dimensions())?;
     size("the depth image", depth.dimensions())?;
     let rect = rect.clip(camera.width, camera.height)?;
@@ -176,7 +185,9 @@ pub fn locate(
         }
     });
     let grey = binarize::to_gray(&segmented);
-    let level = iterative_level(&Histogram::from_image(&grey))?;
+    // The histogram of a non-empty image is never empty.
+    let level = iterative_level(&Histogram::from_image(&grey))
+        .map_err(|e| Error::NoTarget(e.to_string()))?;
     let binary = threshold(&grey, level.level);
     let mask = largest_component(&binary, Connectivity::Eight);
     let moments = Moments::from_mask(&mask);

@@ -155,3 +155,47 @@ fn bad_frames_are_typed_errors() {
         Err(Error::Camera(_))
     ));
 }
+
+#[test]
+fn a_flat_target_is_no_target() {
+    // A 2 mm "sticker" on the table: segmented by colour, but nothing stands on the support.
+    let mut spec = demo_scene();
+    let z0 = spec.table.height;
+    spec.objects[0] = grasp::render::Object::box_on(
+        1.02,
+        0.27,
+        z0,
+        nalgebra::Vector3::new(0.08, 0.08, 0.002),
+        0.0,
+        [40, 140, 60],
+    );
+    let r = spec.render();
+    let rect = r.operator_box(0.3).unwrap();
+    let mut p = LocateParams::default();
+    p.depth_in_segmentation = false;
+    let e = locate(&r.color, &r.depth, &spec.camera, rect, &p).unwrap_err();
+    assert!(matches!(e, Error::NoTarget(_)), "{e}");
+}
+
+#[test]
+fn a_frame_above_the_pixel_limit_is_refused() {
+    let spec = demo_scene();
+    let r = spec.render();
+    let mut p = LocateParams::default();
+    p.grabcut.max_pixels = 1000;
+    let e = locate(
+        &r.color,
+        &r.depth,
+        &spec.camera,
+        r.operator_box(0.15).unwrap(),
+        &p,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::Segmentation(grasp::grabcut::Error::ImageTooLarge { .. })
+        ),
+        "{e}"
+    );
+}

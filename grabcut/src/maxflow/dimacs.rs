@@ -66,7 +66,21 @@ fn parse_id(tok: Option<&str>, line: usize, nodes: usize, what: &str) -> Result<
 /// assert!(dimacs::read("p max 2 1\nn 1 s\nn 2 t\na 1 3 5\n".as_bytes()).is_err());
 /// # Ok::<(), grabcut::Error>(())
 /// ```
-pub fn read<R: BufRead>(mut reader: R) -> Result<Problem> {
+pub fn read<R: BufRead>(reader: R) -> Result<Problem> {
+    read_limited(reader, DEFAULT_MAX_NODES)
+}
+
+/// The largest node count [`read`] accepts: 2^26 (67 million; a solver needs
+/// tens of bytes a node, so a few GB). Use [`read_limited`] for more, or less.
+pub const DEFAULT_MAX_NODES: u64 = 1 << 26;
+
+/// [`read`] with another limit on the declared node count: a 'p' line declaring
+/// more nodes is refused before anything is allocated for them. Memory for arcs
+/// grows with the arcs actually read, whatever the 'p' line declares.
+///
+/// # Errors
+/// As [`read`], and [`Error::Dimacs`] on the 'p' line when N exceeds `max_nodes`.
+pub fn read_limited<R: BufRead>(mut reader: R, max_nodes: u64) -> Result<Problem> {
     let mut nodes = 0usize;
     let mut declared_arcs = 0usize;
     let mut have_p = false;
@@ -115,10 +129,19 @@ pub fn read<R: BufRead>(mut reader: R) -> Result<Problem> {
                         format!("N = {n}, M = {m}: too large for 32-bit indices"),
                     ));
                 }
+                if n > max_nodes {
+                    return Err(err(
+                        line_no,
+                        format!(
+                            "N = {n} nodes is above the limit of {max_nodes} (dimacs::read_limited)"
+                        ),
+                    ));
+                }
                 nodes = n as usize;
                 declared_arcs = m as usize;
                 have_p = true;
-                arcs.reserve(declared_arcs.min(1 << 28));
+                // The header is not trusted with memory: reserve a little, grow as read.
+                arcs.reserve(declared_arcs.min(1 << 16));
             }
             "n" => {
                 if !have_p {
