@@ -49,8 +49,9 @@ fn main() {
             }
         };
         times.push(t.elapsed().as_secs_f64());
-        let e = found.base_xyz - r.target_centroid;
-        let p = found.plain_base_xyz.map(|p| p - r.target_centroid);
+        let truth = r.target_centroid.expect("the scene has its target");
+        let e = found.base_xyz - truth;
+        let p = found.plain_base_xyz.map(|p| p - truth);
         let shape = ["cylinder", "box", "ball"][(i % 3) as usize];
         let notes = match (i % 4 == 3, i % 5 == 4) {
             (true, true) => "table-coloured, occluded",

@@ -310,7 +310,8 @@ pub(crate) fn fit_support(
 /// pixel rectangle `(x0, y0, x1, y1)` (exclusive ends) searched for the support.
 ///
 /// # Errors
-/// [`Error::NoDepth`] when no mask pixel has a depth reading;
+/// [`Error::SizeMismatch`] when the mask or the depth image is not the
+/// camera's size; [`Error::NoDepth`] when no mask pixel has a depth reading;
 /// [`Error::NoTarget`] when no target point stands above the support.
 pub fn estimate(
     cam: &Camera,
@@ -319,6 +320,20 @@ pub fn estimate(
     ring: (u32, u32, u32, u32),
     params: &GeometryParams,
 ) -> Result<TargetGeometry> {
+    for (what, (fw, fh)) in [
+        ("the mask", mask.dimensions()),
+        ("the depth image", depth.dimensions()),
+    ] {
+        if (fw, fh) != (cam.width, cam.height) {
+            return Err(Error::SizeMismatch {
+                what,
+                found_w: fw,
+                found_h: fh,
+                want_w: cam.width,
+                want_h: cam.height,
+            });
+        }
+    }
     let (w, h) = mask.dimensions();
     let scale = cam.depth_scale;
     // Each mask pixel's depth is the median of the readings in its 5x5

@@ -80,8 +80,14 @@ pub fn scene_of(
     };
     let mut voxels = std::collections::BTreeMap::new();
     let stride = params.stride.max(1);
-    for v in (0..camera.height).step_by(stride as usize) {
-        for u in (0..camera.width).step_by(stride as usize) {
+    // Pixels all three images have (they are the camera's size when they come
+    // from `locate`).
+    let (w, h) = (
+        camera.width.min(depth.width()).min(grown.width()),
+        camera.height.min(depth.height()).min(grown.height()),
+    );
+    for v in (0..h).step_by(stride as usize) {
+        for u in (0..w).step_by(stride as usize) {
             if grown.get_pixel(u, v).0[0] > 0 {
                 continue;
             }

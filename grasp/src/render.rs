@@ -228,8 +228,9 @@ pub struct Rendered {
     pub depth: DepthImage,
     /// Which object each pixel sees (`u32::MAX`: table, floor or nothing).
     pub ids: Vec<u32>,
-    /// The target's true volumetric centroid, base frame.
-    pub target_centroid: Point3<f64>,
+    /// The target's true volumetric centroid, base frame (`None` when the
+    /// scene's `target` is not one of its objects).
+    pub target_centroid: Option<Point3<f64>>,
     /// The target's visible pixels' bounding box `(x, y, w, h)`, if any is visible.
     pub target_box: Option<(u32, u32, u32, u32)>,
 }
@@ -330,9 +331,6 @@ impl SceneSpec {
     }
 
     /// Renders colour, depth and truth.
-    ///
-    /// # Panics
-    /// If `target` is not an index of `objects`.
     #[must_use]
     pub fn render(&self) -> Rendered {
         let (w, h) = (self.camera.width, self.camera.height);
@@ -406,7 +404,7 @@ impl SceneSpec {
             color,
             depth,
             ids,
-            target_centroid: self.objects[self.target].centre,
+            target_centroid: self.objects.get(self.target).map(|o| o.centre),
             target_box,
         }
     }

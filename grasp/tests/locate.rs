@@ -17,7 +17,8 @@ fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
         &LocateParams::default(),
     )
     .unwrap();
-    let err = found.base_xyz - r.target_centroid;
+    let truth = r.target_centroid.unwrap();
+    let err = found.base_xyz - truth;
     assert!(err.iter().all(|e| e.abs() < 0.008), "{err:?}");
     assert!(
         (found.geometry.height - 0.10).abs() < 0.008,
@@ -26,7 +27,7 @@ fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
     );
     assert!(found.geometry.support_fitted);
     // The paper's plain point (the first surface the centroid ray meets) is short.
-    let plain = found.plain_base_xyz.unwrap() - r.target_centroid;
+    let plain = found.plain_base_xyz.unwrap() - truth;
     assert!(plain.norm() > 0.02, "{plain:?}");
     // Same input, same output.
     let again = locate(
@@ -56,7 +57,8 @@ fn varied_scenes_meet_the_papers_8_mm_bound() {
             &LocateParams::default(),
         )
         .unwrap();
-        let err = found.base_xyz - r.target_centroid;
+        let truth = r.target_centroid.unwrap();
+        let err = found.base_xyz - truth;
         assert!(err.iter().all(|e| e.abs() < 0.008), "scene {i}: {err:?}");
         assert!(
             (found.geometry.height - spec.objects[0].height()).abs() < 0.01,

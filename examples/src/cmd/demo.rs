@@ -87,16 +87,17 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         crate::cmd::plan::plan_json(&plan, 0.01)?.to_string() + "\n",
     )
     .map_err(|e| fail(e.to_string()))?;
-    let err = found.base_xyz - frame.target_centroid;
-    let plain = found
-        .plain_base_xyz
-        .map(|p| (p - frame.target_centroid).map(|v| v * 1e3));
+    let truth = frame
+        .target_centroid
+        .ok_or_else(|| fail("the demo scene has no target"))?;
+    let err = found.base_xyz - truth;
+    let plain = found.plain_base_xyz.map(|p| (p - truth).map(|v| v * 1e3));
     println!(
         "{}",
         json!({
             "box": [rect.x, rect.y, rect.width, rect.height],
             "grasp_point_m": found.base_xyz.coords.as_slice(),
-            "true_centroid_m": frame.target_centroid.coords.as_slice(),
+            "true_centroid_m": truth.coords.as_slice(),
             "error_mm": err.map(|v| v * 1e3).as_slice(),
             "error_3d_mm": err.norm() * 1e3,
             "plain_method_error_mm": plain.map(|p| p.as_slice().to_vec()),
