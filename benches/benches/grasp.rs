@@ -13,7 +13,7 @@ use grasp::{LocateParams, ObstacleParams, locate, plan, scene_of};
 
 fn chain(c: &mut Criterion) {
     let spec = demo_scene();
-    let frame = spec.render();
+    let frame = spec.render().unwrap();
     let cam = &spec.camera;
     let (x, y, w, h) = frame.target_box.expect("visible");
     let rect = Rect::new(x - 8, y - 8, w + 16, h + 16);

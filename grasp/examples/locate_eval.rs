@@ -29,7 +29,7 @@ fn main() {
     for i in 0..n {
         let mut spec = varied_scene(i);
         spec.depth_noise = std::env::var("NOISE").map_or(true, |v| v != "0");
-        let r = spec.render();
+        let r = spec.render().unwrap();
         let Some(rect) = r.operator_box(0.15) else {
             println!("| {i} | - | target not visible | - | - |");
             continue;
@@ -111,7 +111,7 @@ fn main() {
 /// Writes colour | GrabCut mask | final mask side by side for scene `i` into `dir`.
 fn dump(i: u64, dir: &str) {
     let spec = varied_scene(i);
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).expect("the target is visible");
     let f = locate(
         &r.color,

@@ -22,6 +22,16 @@ pub enum Error {
         /// The expected height.
         want_h: u32,
     },
+    /// An image too large for the job, refused before allocating it.
+    #[error("{what} of {pixels} pixels is above the limit of {limit}")]
+    TooLarge {
+        /// What.
+        what: &'static str,
+        /// Its pixels.
+        pixels: u64,
+        /// The limit.
+        limit: u64,
+    },
     /// The segmentation left no target pixel (after thresholding).
     #[error("no target found in the box: {0}")]
     NoTarget(String),

@@ -20,6 +20,10 @@ use image::{ImageBuffer, Luma, Rgb, RgbImage};
 use nalgebra::{Point3, Vector3};
 
 use crate::camera::Camera;
+use crate::error::{Error, Result};
+
+/// Largest image [`SceneSpec::render`] makes, pixels (4096 x 4096).
+pub const MAX_RENDER_PIXELS: u64 = 4096 * 4096;
 
 /// A 16-bit depth image (0 = no reading).
 pub type DepthImage = ImageBuffer<Luma<u16>, Vec<u16>>;
@@ -330,10 +334,20 @@ impl SceneSpec {
         })
     }
 
-    /// Renders colour, depth and truth.
-    #[must_use]
-    pub fn render(&self) -> Rendered {
+    /// Renders colour, depth and truth (about 60 bytes a pixel while rendering).
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] for a camera of more than [`MAX_RENDER_PIXELS`].
+    pub fn render(&self) -> Result<Rendered> {
         let (w, h) = (self.camera.width, self.camera.height);
+        let pixels = u64::from(w) * u64::from(h);
+        if pixels > MAX_RENDER_PIXELS {
+            return Err(Error::TooLarge {
+                what: "the camera image to render",
+                pixels,
+                limit: MAX_RENDER_PIXELS,
+            });
+        }
         let row = |v: u32| -> Vec<Option<Hit>> { (0..w).map(|u| self.cast(u, v)).collect() };
         #[cfg(feature = "rayon")]
         let hits: Vec<Option<Hit>> = {
@@ -400,13 +414,13 @@ impl SceneSpec {
             }
         }
         let target_box = (x1 >= x0 && x0 != u32::MAX).then(|| (x0, y0, x1 - x0 + 1, y1 - y0 + 1));
-        Rendered {
+        Ok(Rendered {
             color,
             depth,
             ids,
             target_centroid: self.objects.get(self.target).map(|o| o.centre),
             target_box,
-        }
+        })
     }
 }
 

@@ -7,7 +7,7 @@ use grasp::{Error, LocateParams, locate};
 #[test]
 fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
     let spec = demo_scene();
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
     let found = locate(
         &r.color,
@@ -47,7 +47,7 @@ fn varied_scenes_meet_the_papers_8_mm_bound() {
     // Shapes, poses, table-coloured targets (3, 7, 11) and occluded ones (4, 9).
     for i in 0..12 {
         let spec = varied_scene(i);
-        let r = spec.render();
+        let r = spec.render().unwrap();
         let rect = r.operator_box(0.15).unwrap();
         let found = locate(
             &r.color,
@@ -80,7 +80,7 @@ fn a_turned_box_gives_the_yaw_of_its_narrow_side() {
         yaw,
         [40, 140, 60],
     );
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
     let found = locate(
         &r.color,
@@ -100,7 +100,7 @@ fn a_turned_box_gives_the_yaw_of_its_narrow_side() {
 #[test]
 fn bad_frames_are_typed_errors() {
     let spec = demo_scene();
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let p = LocateParams::default();
     let rect = r.operator_box(0.15).unwrap();
     let small = DepthImage::new(320, 240);
@@ -171,7 +171,7 @@ fn a_flat_target_is_no_target() {
         0.0,
         [40, 140, 60],
     );
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let rect = r.operator_box(0.3).unwrap();
     let mut p = LocateParams::default();
     p.depth_in_segmentation = false;
@@ -182,7 +182,7 @@ fn a_flat_target_is_no_target() {
 #[test]
 fn a_frame_above_the_pixel_limit_is_refused() {
     let spec = demo_scene();
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let mut p = LocateParams::default();
     p.grabcut.max_pixels = 1000;
     let e = locate(
@@ -200,4 +200,12 @@ fn a_frame_above_the_pixel_limit_is_refused() {
         ),
         "{e}"
     );
+}
+
+#[test]
+fn an_absurd_camera_is_refused_by_the_renderer() {
+    let mut spec = demo_scene();
+    spec.camera.width = 100_000;
+    spec.camera.height = 100_000;
+    assert!(matches!(spec.render(), Err(Error::TooLarge { .. })));
 }

@@ -15,7 +15,7 @@ fn paper_start() -> Vec<f64> {
 #[test]
 fn the_demo_grasp_is_planned_clear_and_valid() {
     let spec = demo_scene();
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
     let found = locate(
         &r.color,
@@ -61,7 +61,7 @@ fn the_demo_grasp_is_planned_clear_and_valid() {
 #[test]
 fn a_target_out_of_reach_is_an_error() {
     let spec = demo_scene();
-    let r = spec.render();
+    let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
     let mut found = locate(
         &r.color,

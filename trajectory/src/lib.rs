@@ -11,10 +11,10 @@ mod spline;
 pub use collision::{ArmBody, Contact, Obstacle};
 pub use error::{Error, Result};
 pub use limits::{DEFAULT_ACCELERATION, DEFAULT_VELOCITY, Limits};
-pub use line::{CONTINUITY_STEP, LineRequest, LineSegment, ToolOrientation};
+pub use line::{CONTINUITY_STEP, LineRequest, LineSegment, MAX_LINE_POINTS, ToolOrientation};
 pub use plan::{
-    Adjustment, GraspTarget, Motion, Plan, PlanOptions, Samples, Scene, Segment, SegmentKind,
-    VALIDATION_DT, Validation, plan_grasp,
+    Adjustment, GraspTarget, MAX_SAMPLES, Motion, Plan, PlanOptions, Samples, Scene, Segment,
+    SegmentKind, VALIDATION_DT, Validation, plan_grasp,
 };
 pub use poly::{JointSegment, Poly, Profile, State};
 pub use spline::JointSpline;

@@ -30,6 +30,11 @@ use crate::spline::JointSpline;
 /// as continuous without further refinement.
 pub const CONTINUITY_STEP: f64 = 1e-3;
 
+/// Most IK points on one line (1000: 0.1 mm apart on a 10 cm descent). The
+/// spline's system is solved densely by faer (N^2 memory, N^3 / 3 flops:
+/// 8 MB and a few tens of ms at the limit).
+pub const MAX_LINE_POINTS: usize = 1000;
+
 /// Bisection levels tried before a joint jump is called a branch switch.
 const CONTINUITY_DEPTH: usize = 12;
 
@@ -403,9 +408,9 @@ fn check_request(req: &LineRequest) -> Result<()> {
     if !req.from.iter().chain(req.to.iter()).all(|v| v.is_finite()) {
         return bad("line end points must be finite".into());
     }
-    if req.points < 2 {
+    if req.points < 2 || req.points > MAX_LINE_POINTS {
         return bad(format!(
-            "a line needs at least 2 points, got {}",
+            "a line needs at least 2 points and at most {MAX_LINE_POINTS}, got {}",
             req.points
         ));
     }

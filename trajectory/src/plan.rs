@@ -24,6 +24,9 @@ use crate::limits::{DEFAULT_ACCELERATION, DEFAULT_VELOCITY, Limits, joint_name};
 use crate::line::{LineRequest, LineSegment, ToolOrientation, solve_point};
 use crate::poly::{JointSegment, Profile, State};
 
+/// Most samples [`Plan::sample`] returns (10 million: ~1.2 GB for 6 joints).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 /// Sample period at which [`plan_grasp`] validates its plan, seconds.
 pub const VALIDATION_DT: f64 = 0.01;
 
@@ -325,11 +328,19 @@ impl Plan {
     /// its interior multiples of `dt`, and the plan's last instant closes the list.
     ///
     /// # Errors
-    /// [`Error::InvalidInput`] unless `dt` is positive and finite.
+    /// [`Error::InvalidInput`] unless `dt` is positive and finite, or when it
+    /// would give more than [`MAX_SAMPLES`] samples.
     pub fn sample(&self, dt: f64) -> Result<Samples> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::InvalidInput(format!(
                 "the sample period must be positive and finite, got {dt}"
+            )));
+        }
+        let count = self.duration() / dt;
+        if count > MAX_SAMPLES as f64 {
+            return Err(Error::InvalidInput(format!(
+                "sampling {:.3} s every {dt} s gives {count:.0} samples, more than {MAX_SAMPLES}",
+                self.duration()
             )));
         }
         let n = self.joints.len();

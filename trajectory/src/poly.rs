@@ -113,7 +113,9 @@ impl Poly {
     #[must_use]
     pub fn roots_in(&self, a: f64, b: f64) -> Vec<f64> {
         let deg = self.degree();
-        if deg == 0 || b <= a {
+        // Non-finite input has no meaningful roots (and would never bisect down).
+        let finite = a.is_finite() && b.is_finite() && self.0.iter().all(|c| c.is_finite());
+        if deg == 0 || !finite || b <= a {
             return Vec::new();
         }
         if deg == 1 {
@@ -137,7 +139,8 @@ impl Poly {
                 continue; // no sign change (a root at `hi` is the next piece's `lo`)
             }
             let rising = fhi > flo;
-            loop {
+            // 1100 halvings take any f64 interval down to adjacent floats.
+            for _ in 0..1100 {
                 let mid = 0.5 * (lo + hi);
                 if mid <= lo || mid >= hi {
                     break;

@@ -226,6 +226,16 @@ fn bad_plans_are_typed_errors() {
         plan_grasp(&arm, &start, &t, &bad_scene, &o),
         Err(Error::InvalidInput(_))
     ));
+    // Sampling that would exhaust memory is refused.
+    let plan = plan_grasp(&arm, &start, &t, &s, &o).unwrap();
+    assert!(matches!(plan.sample(1e-9), Err(Error::InvalidInput(_))));
+    assert!(matches!(plan.sample(0.0), Err(Error::InvalidInput(_))));
+    let mut many = o.clone();
+    many.points = trajectory::MAX_LINE_POINTS + 1;
+    assert!(matches!(
+        plan_grasp(&arm, &start, &t, &s, &many),
+        Err(Error::InvalidInput(_))
+    ));
     let mut bad_o = o.clone();
     bad_o.pause = -1.0;
     assert!(matches!(

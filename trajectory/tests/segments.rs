@@ -191,3 +191,24 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn non_finite_polynomials_have_no_roots_and_do_not_hang() {
+    assert!(
+        Poly([f64::NAN, 1.0, 1.0, 0.0, 0.0, 0.0])
+            .roots_in(0.0, 1.0)
+            .is_empty()
+    );
+    assert!(
+        Poly([-0.5, 1.0, 0.0, 0.0, 0.0, 0.0])
+            .roots_in(f64::NAN, 1.0)
+            .is_empty()
+    );
+    assert!(
+        Poly([-0.5, 1.0, 1.0, 0.0, 0.0, 0.0])
+            .roots_in(0.0, f64::INFINITY)
+            .is_empty()
+    );
+    let s = JointSegment::hold(&[f64::NAN], 1.0);
+    assert!(s.peak_velocity()[0].is_nan() || s.peak_velocity()[0] == 0.0);
+}

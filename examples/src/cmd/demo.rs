@@ -34,7 +34,7 @@ fn fail(m: impl Into<String>) -> CliError {
 pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let t0 = std::time::Instant::now();
     let spec = demo_scene();
-    let frame = spec.render();
+    let frame = spec.render().map_err(|e| fail(e.to_string()))?;
     let cam = &spec.camera;
     // The operator's box: the bottle grown by 15 % on every side.
     let rect = frame
