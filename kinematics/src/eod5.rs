@@ -88,14 +88,16 @@ impl SerialChain {
 /// Wraps an angle into `[lo, hi]` by multiples of 2 pi, if possible.
 fn fit_limits(a: f64, (lo, hi): (f64, f64)) -> Option<f64> {
     let tau = std::f64::consts::TAU;
-    let mut x = a;
-    while x < lo {
-        x += tau;
+    if (lo..=hi).contains(&a) {
+        return Some(a);
     }
-    while x > hi {
-        x -= tau;
+    if !a.is_finite() || !lo.is_finite() {
+        return None;
     }
-    (x >= lo && x <= hi).then_some(x)
+    // The smallest value >= lo that differs from `a` by whole turns (no loop:
+    // a huge `a` would never get there by steps of 2 pi).
+    let x = lo + (a - lo).rem_euclid(tau);
+    (x <= hi).then_some(x)
 }
 
 /// Every eod5 configuration within `limits` that puts the tool point at

@@ -223,3 +223,20 @@ fn fk_all_gives_every_link_then_the_tool() {
         .unwrap();
     assert!((f[0].translation.vector - Vector3::new(0.0, 0.0, 0.4)).norm() < 1e-12);
 }
+
+#[test]
+fn a_huge_wrist_value_does_not_hang_the_closed_form() {
+    // Found by reading fit_limits for the hostile-input issue: stepping by 2 pi
+    // from 1e300 never reaches the limits.
+    let p = kinematics::nalgebra::Vector3::new(1.02, 0.27, 0.12);
+    let a = kinematics::nalgebra::Vector3::new(0.0, 0.0, -1.0);
+    let sols = kinematics::eod5_ik(&p, &a, 1e300, &kinematics::EOD5_LIMITS);
+    assert!(sols.iter().all(|q| q.iter().all(|v| v.is_finite())));
+    let wrapped = kinematics::eod5_ik(&p, &a, 7.0, &kinematics::EOD5_LIMITS);
+    assert!(
+        !wrapped.is_empty()
+            && wrapped
+                .iter()
+                .all(|q| (q[4] - (7.0 - std::f64::consts::TAU)).abs() < 1e-12)
+    );
+}

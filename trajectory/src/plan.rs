@@ -679,10 +679,11 @@ fn check_options(o: &PlanOptions) -> Result<()> {
     nonneg("close", o.close)?;
     nonneg("margin", o.margin)?;
     nonneg("max_raise", o.max_raise)?;
-    if !(o.raise_step.is_finite() && o.raise_step > 0.0) {
+    // Each raise re-plans the line: at most 100 of them.
+    if !(o.raise_step.is_finite() && o.raise_step > 0.0) || o.max_raise / o.raise_step > 100.0 {
         return Err(Error::InvalidInput(format!(
-            "raise_step must be positive, got {}",
-            o.raise_step
+            "raise_step must be positive and at least max_raise / 100, got {} (max_raise {})",
+            o.raise_step, o.max_raise
         )));
     }
     if let Some(t) = o.approach_period

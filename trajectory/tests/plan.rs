@@ -236,6 +236,12 @@ fn bad_plans_are_typed_errors() {
         plan_grasp(&arm, &start, &t, &s, &many),
         Err(Error::InvalidInput(_))
     ));
+    let mut tiny = o.clone();
+    tiny.raise_step = 1e-300; // would re-plan 3e299 times
+    assert!(matches!(
+        plan_grasp(&arm, &start, &t, &s, &tiny),
+        Err(Error::InvalidInput(_))
+    ));
     let mut bad_o = o.clone();
     bad_o.pause = -1.0;
     assert!(matches!(
