@@ -1,6 +1,7 @@
 //! General graphs with extreme capacities (0, the type's maximum, negative
-//! where not allowed), solved, changed and solved again with reuse; i32 and i64
-//! must agree whenever both succeed.
+//! where not allowed), solved, changed and solved again with reuse. The same
+//! operations go to an i32 and an i64 graph: while both accepted every
+//! operation, their flows must agree (i32 may refuse what would overflow it).
 #![no_main]
 
 use grabcut::maxflow::{Graph, MaxFlow, NodeId};
@@ -32,33 +33,39 @@ fuzz_target!(|data: &[u8]| {
         let node = |ns: &[NodeId], i: usize| ns.get(i).copied().unwrap_or(NodeId::new(i as u32));
         match c[0] % 3 {
             0 => {
-                ok &= g32
+                let r32 = g32
                     .add_edge(node(&nodes32, u), node(&nodes32, v), a, b)
-                    .is_ok()
-                    == g64
-                        .add_edge(
-                            node(&nodes64, u),
-                            node(&nodes64, v),
-                            i64::from(a),
-                            i64::from(b),
-                        )
-                        .is_ok();
+                    .is_ok();
+                let r64 = g64
+                    .add_edge(
+                        node(&nodes64, u),
+                        node(&nodes64, v),
+                        i64::from(a),
+                        i64::from(b),
+                    )
+                    .is_ok();
+                // i64 accepting what i32 refuses is fine; the reverse is a bug.
+                assert!(r64 || !r32, "i32 accepted an edge i64 refused");
+                ok &= r32 == r64;
             }
             1 => {
-                let _ = g32.set_terminal_capacities(node(&nodes32, u), a, b);
-                let _ = g64.set_terminal_capacities(node(&nodes64, u), i64::from(a), i64::from(b));
+                let r32 = g32.set_terminal_capacities(node(&nodes32, u), a, b).is_ok();
+                let r64 = g64
+                    .set_terminal_capacities(node(&nodes64, u), i64::from(a), i64::from(b))
+                    .is_ok();
+                assert!(r64 || !r32, "i32 accepted terminal capacities i64 refused");
+                ok &= r32 == r64;
             }
             _ => {
                 let (f32_, f64_) = (g32.maxflow(), g64.maxflow());
-                if let (Ok(x), Ok(y)) = (f32_, f64_) {
+                if let (true, Ok(x), Ok(y)) = (ok, f32_, f64_) {
                     assert_eq!(i128::from(x), i128::from(y), "i32 and i64 flows differ");
                 }
             }
         }
     }
-    assert!(ok, "i32 and i64 graphs disagree on which edges are valid");
     let (f32_, f64_) = (g32.maxflow(), g64.maxflow());
-    if let (Ok(x), Ok(y)) = (f32_, f64_) {
+    if let (true, Ok(x), Ok(y)) = (ok, f32_, f64_) {
         assert_eq!(i128::from(x), i128::from(y), "i32 and i64 flows differ");
     }
 });
