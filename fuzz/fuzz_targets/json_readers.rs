@@ -1,4 +1,4 @@
-//! camera.json, arm.json and the 4x4 poses of the IK targets file.
+//! camera.json, arm.json, the IK targets file and its 4x4 poses.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -13,6 +13,9 @@ fuzz_target!(|data: &[u8]| {
         let _ = arm.chain.fk(&q);
     }
     let _ = kinematics::pose_from_json(&v);
+    if let Ok(t) = kinematics::IkTargets::from_json(&v) {
+        assert_eq!(t.targets.iter().map(|x| x.seed.len()).max().unwrap_or(t.arm.chain.dof()), t.arm.chain.dof());
+    }
     if let Some(t) = v.get("T") {
         let _ = kinematics::pose_from_json(t);
     }

@@ -159,7 +159,7 @@ pub fn look_at(eye: &Point3<f64>, target: &Point3<f64>) -> Isometry3<f64> {
 
 #[cfg(feature = "serde")]
 mod json {
-    use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
+    use nalgebra::{Isometry3, Matrix3};
     use serde_json::Value;
 
     use super::Camera;
@@ -226,44 +226,10 @@ mod json {
             let depth_scale = num("depth_scale")?;
             let base_from_camera = match v.get("base_from_camera") {
                 None | Some(Value::Null) => Isometry3::identity(),
-                Some(t) => rigid(t).map_err(|m| bad(format!("\"base_from_camera\": {m}")))?,
+                Some(t) => kinematics::pose_from_json(t)
+                    .map_err(|e| bad(format!("\"base_from_camera\": {e}")))?,
             };
             Self::new(width, height, fx, fy, cx, cy, depth_scale, base_from_camera)
         }
-    }
-
-    /// A 4x4 row-major rigid transform.
-    fn rigid(v: &Value) -> std::result::Result<Isometry3<f64>, String> {
-        let rows = v
-            .as_array()
-            .filter(|r| r.len() == 4)
-            .ok_or("must be a 4x4 list")?;
-        let mut m = [[0.0; 4]; 4];
-        for (i, r) in rows.iter().enumerate() {
-            let r = r
-                .as_array()
-                .filter(|r| r.len() == 4)
-                .ok_or("must be a 4x4 list")?;
-            for (j, x) in r.iter().enumerate() {
-                m[i][j] = x
-                    .as_f64()
-                    .filter(|f| f.is_finite())
-                    .ok_or("entries must be finite numbers")?;
-            }
-        }
-        if m[3] != [0.0, 0.0, 0.0, 1.0] {
-            return Err("the last row must be 0 0 0 1".into());
-        }
-        let r = Matrix3::new(
-            m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-        );
-        if (r.transpose() * r - Matrix3::identity()).abs().max() > 1e-6 || r.determinant() < 0.0 {
-            return Err("the rotation part is not a rotation".into());
-        }
-        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-        Ok(Isometry3::from_parts(
-            Translation3::new(m[0][3], m[1][3], m[2][3]),
-            rot,
-        ))
     }
 }

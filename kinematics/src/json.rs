@@ -207,3 +207,99 @@ impl Arm {
         Ok(Self { chain, mode })
     }
 }
+
+/// One IK target of a targets file: its id (any JSON value), the base-frame
+/// pose and the seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkTarget {
+    /// The target's id, as given (its index when absent).
+    pub id: Value,
+    /// The pose to reach.
+    pub pose: Isometry3<f64>,
+    /// The seed configuration (zeros when absent), checked against the arm.
+    pub seed: Vec<f64>,
+}
+
+/// An IK targets file (`../shared/DESIGN.md`): `{"arm", "mode", "tolerance":
+/// {"pos_m", "ori_rad"}, "targets": [{"id", "T", "q_seed"}]}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkTargets {
+    /// The arm.
+    pub arm: Arm,
+    /// What to match (`mode`, or the arm's own `ik_mode`).
+    pub mode: IkMode,
+    /// Position tolerance, metres (1e-6 when absent).
+    pub position_tolerance: f64,
+    /// Orientation tolerance, radians (1e-6 when absent).
+    pub orientation_tolerance: f64,
+    /// The targets.
+    pub targets: Vec<IkTarget>,
+}
+
+impl IkTargets {
+    /// Parses a targets file.
+    ///
+    /// # Errors
+    /// [`Error::Json`] naming what is missing or malformed (the arm, an unknown
+    /// mode, a tolerance that is not positive and finite, a target's `T`);
+    /// [`Error::JointCount`] / [`Error::NotFinite`] for a bad seed, prefixed by
+    /// the target's id in the message of [`Error::Json`].
+    pub fn from_json(doc: &Value) -> Result<Self> {
+        let arm = Arm::from_json(
+            doc.get("arm")
+                .ok_or_else(|| err("targets file has no \"arm\""))?,
+        )?;
+        let mode = match doc.get("mode").and_then(Value::as_str) {
+            None => arm.mode,
+            Some("pose6d") => IkMode::Pose,
+            Some("position+approach") => match arm.mode {
+                IkMode::PositionAndAxis(a) => IkMode::PositionAndAxis(a),
+                _ => IkMode::PositionAndAxis(ToolAxis::Z),
+            },
+            Some("position") => IkMode::Position,
+            Some(other) => return Err(err(format!("unknown \"mode\" {other:?}"))),
+        };
+        let tol = doc.get("tolerance");
+        let tolerance = |k: &str| -> Result<f64> {
+            match tol.and_then(|t| t.get(k)) {
+                None | Some(Value::Null) => Ok(1e-6),
+                Some(x) => x
+                    .as_f64()
+                    .filter(|f| f.is_finite() && *f > 0.0)
+                    .ok_or_else(|| err(format!("tolerance \"{k}\" must be a positive number"))),
+            }
+        };
+        let (position_tolerance, orientation_tolerance) =
+            (tolerance("pos_m")?, tolerance("ori_rad")?);
+        let list = doc
+            .get("targets")
+            .and_then(Value::as_array)
+            .ok_or_else(|| err("targets file has no \"targets\" list"))?;
+        let mut targets = Vec::with_capacity(list.len());
+        for (k, t) in list.iter().enumerate() {
+            let id = t.get("id").cloned().unwrap_or_else(|| Value::from(k));
+            let pose = pose_from_json(t.get("T").unwrap_or(&Value::Null))
+                .map_err(|e| err(format!("target {id}: {e}")))?;
+            let seed: Vec<f64> = match t.get("q_seed") {
+                None | Some(Value::Null) => vec![0.0; arm.chain.dof()],
+                Some(s) => s
+                    .as_array()
+                    .ok_or_else(|| err(format!("target {id}: \"q_seed\" must be a list")))?
+                    .iter()
+                    .map(|x| x.as_f64().unwrap_or(f64::NAN))
+                    .collect(),
+            };
+            arm.chain
+                .check(&seed)
+                .map_err(|e| err(format!("target {id}: q_seed: {e}")))?;
+            targets.push(IkTarget { id, pose, seed });
+        }
+        Ok(Self {
+            arm,
+            mode,
+            position_tolerance,
+            orientation_tolerance,
+            targets,
+        })
+    }
+}

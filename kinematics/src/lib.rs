@@ -13,7 +13,7 @@ pub use eod5::{LIMITS as EOD5_LIMITS, eod5_ik, eod5_ik_nearest};
 pub use error::{Error, Result};
 pub use ik::{IkMode, IkOptions, IkSolution, ToolAxis, log_rotation};
 #[cfg(feature = "serde")]
-pub use json::{Arm, pose_from_json};
+pub use json::{Arm, IkTarget, IkTargets, pose_from_json};
 
 /// nalgebra, re-exported: poses are `nalgebra::Isometry3<f64>`.
 pub use nalgebra;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use kinematics::nalgebra::Vector3;
-use kinematics::{Arm, IkMode, IkOptions, ToolAxis, eod5_ik_nearest, pose_from_json};
+use kinematics::{IkMode, IkOptions, IkTargets, ToolAxis, eod5_ik_nearest};
 use serde_json::{Value, json};
 
 use crate::cli_error::CliError;
@@ -31,52 +31,22 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         .map_err(|e| bad(format!("cannot read {}: {e}", args.input.display())))?;
     let doc: Value = serde_json::from_str(&text)
         .map_err(|e| bad(format!("{}: not JSON: {e}", args.input.display())))?;
-    let arm_v = doc
-        .get("arm")
-        .ok_or_else(|| bad("targets file has no \"arm\""))?;
-    let arm = Arm::from_json(arm_v).map_err(|e| bad(e.to_string()))?;
-    let mode = match doc.get("mode").and_then(Value::as_str) {
-        None => arm.mode,
-        Some("pose6d") => IkMode::Pose,
-        Some("position+approach") => match arm.mode {
-            IkMode::PositionAndAxis(a) => IkMode::PositionAndAxis(a),
-            _ => IkMode::PositionAndAxis(ToolAxis::Z),
-        },
-        Some("position") => IkMode::Position,
-        Some(other) => return Err(bad(format!("unknown \"mode\" {other:?}"))),
-    };
-    let tol = doc.get("tolerance");
-    let num = |k: &str, d: f64| {
-        tol.and_then(|t| t.get(k))
-            .and_then(Value::as_f64)
-            .unwrap_or(d)
-    };
+    let file = IkTargets::from_json(&doc).map_err(|e| bad(e.to_string()))?;
+    let mode = file.mode;
     // A tenth of the asked tolerance, so a checker's own FK agrees with ours.
-    let (pos_tol, ori_tol) = (num("pos_m", 1e-6) * 0.1, num("ori_rad", 1e-6) * 0.1);
-    if !(pos_tol > 0.0 && ori_tol > 0.0) {
-        return Err(bad("tolerances must be positive"));
-    }
+    let (pos_tol, ori_tol) = (
+        file.position_tolerance * 0.1,
+        file.orientation_tolerance * 0.1,
+    );
     let opts = IkOptions::default().with_tolerance(pos_tol, ori_tol);
-    let targets = doc
-        .get("targets")
-        .and_then(Value::as_array)
-        .ok_or_else(|| bad("targets file has no \"targets\" list"))?;
-    let chain = &arm.chain;
+    let targets = &file.targets;
+    let chain = &file.arm.chain;
     let closed_form = chain.is_eod5() && mode == IkMode::PositionAndAxis(ToolAxis::Z);
     let limits: Vec<(f64, f64)> = chain.joints().iter().map(|j| j.limits).collect();
     let mut out = Vec::with_capacity(targets.len());
     let mut times = Vec::with_capacity(targets.len());
-    for (k, t) in targets.iter().enumerate() {
-        let id = t.get("id").cloned().unwrap_or(json!(k));
-        let pose = pose_from_json(t.get("T").unwrap_or(&Value::Null))
-            .map_err(|e| bad(format!("target {id}: {e}")))?;
-        let seed: Vec<f64> = match t.get("q_seed").and_then(Value::as_array) {
-            Some(s) => s.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect(),
-            None => vec![0.0; chain.dof()],
-        };
-        chain
-            .check(&seed)
-            .map_err(|e| bad(format!("target {id}: q_seed: {e}")))?;
+    for t in targets {
+        let (id, pose, seed) = (&t.id, &t.pose, &t.seed);
         let start = Instant::now();
         let q: Option<Vec<f64>> = if closed_form {
             let lim: [(f64, f64); 5] = std::array::from_fn(|i| limits[i]);
@@ -89,7 +59,7 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
             )
             .map(|q| q.to_vec())
         } else {
-            chain.ik(&pose, &seed, mode, &opts).ok().map(|s| s.q)
+            chain.ik(pose, seed, mode, &opts).ok().map(|s| s.q)
         };
         let us = start.elapsed().as_secs_f64() * 1e6;
         times.push(us);
