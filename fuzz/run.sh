@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 secs="${1:-60}"
-for t in dimacs json_readers segment locate maxflow_graph ik_plan; do
+for t in dimacs json_readers urdf segment locate maxflow_graph ik_plan; do
     echo "== $t (${secs} s)"
     # A crash stops that target only; its input is saved under artifacts/.
     (cargo +nightly fuzz run "$t" --release -- -max_total_time="$secs" -rss_limit_mb=4096 2>&1 || true) \

@@ -968,3 +968,39 @@ fn hostile_invocations_exit_2_naming_the_problem() {
         assert_error(&run, 2, needle);
     }
 }
+
+#[test]
+fn plan_takes_a_urdf_arm() {
+    let urdf =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../kinematics/tests/data/urdf/eod5.urdf");
+    let out = tmp("plan-urdf.json");
+    let run = grasp(&[
+        "plan",
+        "--arm",
+        urdf.to_str().unwrap(),
+        "--start",
+        "0,-83.4,110.6,-30,0",
+        "--deg",
+        "--target",
+        "1.02,0.27,0.12",
+        "--period",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let q: Vec<f64> = json(&run)["q_pre_grasp"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    // The same joints as the closed form of the eod5 model (degrees, notes C6).
+    for (a, b) in q.iter().zip([14.826, -48.481, 75.379, -26.898]) {
+        assert!((a.to_degrees() - b).abs() < 1e-3, "{q:?}");
+    }
+}

@@ -7,6 +7,8 @@ mod ik;
 #[cfg(feature = "serde")]
 mod json;
 mod rng;
+#[cfg(feature = "urdf")]
+mod urdf;
 
 pub use chain::{Geometry, Joint, JointKind, MAX_JOINTS, SerialChain};
 pub use eod5::{LIMITS as EOD5_LIMITS, eod5_ik, eod5_ik_nearest};

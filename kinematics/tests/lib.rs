@@ -240,3 +240,69 @@ fn a_huge_wrist_value_does_not_hang_the_closed_form() {
                 .all(|q| (q[4] - (7.0 - std::f64::consts::TAU)).abs() < 1e-12)
     );
 }
+
+#[test]
+fn urdf_chains_match_the_arm_json_models() {
+    let files = [
+        include_str!("data/urdf/puma560.urdf"),
+        include_str!("data/urdf/ur5.urdf"),
+        include_str!("data/urdf/panda.urdf"),
+        include_str!("data/urdf/eod5.urdf"),
+    ];
+    for (arm, text) in arms().iter().zip(files) {
+        let u = SerialChain::from_urdf(text, None, None).unwrap();
+        assert_eq!(u.dof(), arm.chain.dof(), "{}", arm.chain.name());
+        for (a, b) in u.joints().iter().zip(arm.chain.joints()) {
+            assert_eq!(a.limits, b.limits, "{}", a.name);
+        }
+        let mut x = 0.37f64;
+        for _ in 0..50 {
+            let t: Vec<f64> = (0..u.dof())
+                .map(|_| {
+                    x = (x * 997.0 + 0.123).fract();
+                    x
+                })
+                .collect();
+            let q = within_limits(&arm.chain, &t);
+            let (fa, fb) = (u.fk(&q).unwrap(), arm.chain.fk(&q).unwrap());
+            assert!(
+                (fa.translation.vector - fb.translation.vector).norm() < 1e-12,
+                "{}",
+                arm.chain.name()
+            );
+            assert!(fa.rotation.angle_to(&fb.rotation) < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn bad_urdf_is_an_invalid_model() {
+    let two_leaves = r#"<robot name="y"><link name="b"/><link name="l"/><link name="r"/>
+        <joint name="a" type="revolute"><parent link="b"/><child link="l"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        <joint name="c" type="revolute"><parent link="b"/><child link="r"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    let floating = r#"<robot name="f"><link name="b"/><link name="l"/>
+        <joint name="a" type="floating"><parent link="b"/><child link="l"/></joint></robot>"#;
+    let only_fixed = r#"<robot name="x"><link name="b"/><link name="l"/>
+        <joint name="a" type="fixed"><parent link="b"/><child link="l"/></joint></robot>"#;
+    for (text, tip, needle) in [
+        ("<robot", None, "URDF"),
+        (two_leaves, None, "several leaf links"),
+        (two_leaves, Some("nope"), "no link"),
+        (floating, None, "not supported"),
+        (only_fixed, None, "no movable joint"),
+    ] {
+        let e = SerialChain::from_urdf(text, None, tip).unwrap_err();
+        assert!(
+            matches!(e, Error::InvalidModel { .. }) && e.to_string().contains(needle),
+            "{e}"
+        );
+    }
+    // Naming the tip picks one branch of the tree.
+    assert_eq!(
+        SerialChain::from_urdf(two_leaves, None, Some("r"))
+            .unwrap()
+            .joints()[0]
+            .name,
+        "c"
+    );
+}

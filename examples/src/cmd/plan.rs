@@ -17,7 +17,8 @@ use crate::plot::{PALETTE, Panel, Series, render};
 /// Arguments of `grasp plan`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
-    /// `eod5` (the paper's arm) or an arm.json file.
+    /// `eod5` (the paper's arm), an arm.json file, or a .urdf file (the chain
+    /// from its root to its only leaf).
     #[arg(long)]
     arm: String,
     /// Start joints Q1,..,Qn: radians, or degrees with --deg.
@@ -75,7 +76,7 @@ fn numbers(what: &str, s: &str) -> Result<Vec<f64>, CliError> {
         .collect()
 }
 
-/// `eod5` or an arm.json file.
+/// `eod5`, an arm.json file or a .urdf file.
 pub(crate) fn load_arm(spec: &str) -> Result<SerialChain, CliError> {
     if spec == "eod5" {
         return Ok(SerialChain::eod5());
@@ -85,6 +86,10 @@ pub(crate) fn load_arm(spec: &str) -> Result<SerialChain, CliError> {
             "--arm: cannot read {spec}: {e} (use eod5 or an arm.json file)"
         ))
     })?;
+    if spec.ends_with(".urdf") {
+        return SerialChain::from_urdf(&text, None, None)
+            .map_err(|e| bad(format!("--arm {spec}: {e}")));
+    }
     let v: Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("--arm {spec}: not JSON: {e}")))?;
     Arm::from_json(&v)
