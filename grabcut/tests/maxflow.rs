@@ -491,3 +491,64 @@ fn sizes_past_32_bit_indices_and_non_grids_are_refused_up_front() {
         dimacs::to_grid::<i32>(&p).err()
     );
 }
+
+/// Replays a maxflow_graph fuzz input: the same operations on an i32 and an
+/// i64 graph; while both accept every operation their flows must agree.
+fn replay_i32_i64(data: &[u8]) {
+    let cap = |b: u8| match b % 8 {
+        0 => 0,
+        1 => i32::MAX,
+        2 => -1,
+        3 => i32::MAX / 2 + 1,
+        _ => i32::from(b),
+    };
+    let n = usize::from(data[0] % 16) + 1;
+    let mut g32: Graph<i32> = Graph::new();
+    let mut g64: Graph<i64> = Graph::new();
+    let ids: Vec<NodeId> = (0..n).map(|_| (g32.add_node(), g64.add_node()).0).collect();
+    let node = |i: usize| ids.get(i).copied().unwrap_or(NodeId::new(i as u32));
+    let mut same = true;
+    let mut check = |g32: &mut Graph<i32>, g64: &mut Graph<i64>, same: bool| {
+        if let (true, Ok(a), Ok(b)) = (same, g32.maxflow(), g64.maxflow()) {
+            assert_eq!(a, b, "i32 and i64 flows differ");
+        }
+    };
+    for c in data[1..].chunks_exact(5) {
+        let (u, v) = (usize::from(c[1]) % (n + 1), usize::from(c[2]) % (n + 1));
+        let (a, b) = (cap(c[3]), cap(c[4]));
+        match c[0] % 3 {
+            0 => {
+                let r32 = g32.add_edge(node(u), node(v), a, b).is_ok();
+                let r64 = g64
+                    .add_edge(node(u), node(v), i64::from(a), i64::from(b))
+                    .is_ok();
+                same &= r32 == r64;
+            }
+            1 => {
+                let r32 = g32.set_terminal_capacities(node(u), a, b).is_ok();
+                let r64 = g64
+                    .set_terminal_capacities(node(u), i64::from(a), i64::from(b))
+                    .is_ok();
+                same &= r32 == r64;
+            }
+            _ => check(&mut g32, &mut g64, same),
+        }
+    }
+    check(&mut g32, &mut g64, same);
+}
+
+#[test]
+fn a_terminal_residual_of_i32_min_is_an_overflow_not_a_wrong_flow() {
+    // Found by the maxflow_graph fuzz target: re-setting terminal capacities after
+    // solves drove a sink residual to i32::MIN, whose negation wrapped, and the
+    // i32 graph reported a max flow of -3221225347 where i64 gives 212.
+    replay_i32_i64(include_bytes!("data/fuzz-maxflow-min-residual.bin"));
+    let mut g: Graph<i32> = Graph::new();
+    let (a, b) = (g.add_node(), g.add_node());
+    g.add_edge(a, b, 5, 0).unwrap();
+    g.set_terminal_capacities(b, 0, i32::MAX).unwrap();
+    assert_eq!(g.maxflow().unwrap(), 0);
+    // The source link's delta of -1 would take the residual to -MAX - 1.
+    g.set_terminal_capacities(b, 0, i32::MAX).unwrap();
+    assert!(g.maxflow().is_ok());
+}

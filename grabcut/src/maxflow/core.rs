@@ -191,6 +191,9 @@ impl<C: Capacity> Core<C> {
         };
         let m = if cs < ct { cs } else { ct };
         let new_tr = cs.checked_sub(ct).ok_or_else(overflow)?;
+        // The solver negates residuals (a sink link's is -tr): i32::MIN and
+        // i64::MIN have no negation. Found by the maxflow_graph fuzz target.
+        C::ZERO.checked_sub(new_tr).ok_or_else(overflow)?;
         self.flow = C::flow_add(self.flow, m).ok_or(Error::Overflow {
             what: "the flow",
             ty: std::any::type_name::<C>(),
@@ -248,7 +251,10 @@ impl<C: Capacity> Core<C> {
     /// the reverse residual, put `-d` on u's sink link and v's source link, and
     /// `+d` on the constant.
     fn move_edge_excess(&mut self, u: u32, v: u32, r_uv: &mut C, r_vu: &mut C) -> Result<()> {
-        let d = r_uv.neg();
+        let d = C::ZERO.checked_sub(*r_uv).ok_or(Error::Overflow {
+            what: "an edge capacity",
+            ty: std::any::type_name::<C>(),
+        })?;
         *r_vu = r_vu.sub(d);
         *r_uv = C::ZERO;
         self.add_terminal(u, C::ZERO, d.neg())?;
