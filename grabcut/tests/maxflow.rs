@@ -508,7 +508,7 @@ fn replay_i32_i64(data: &[u8]) {
     let ids: Vec<NodeId> = (0..n).map(|_| (g32.add_node(), g64.add_node()).0).collect();
     let node = |i: usize| ids.get(i).copied().unwrap_or(NodeId::new(i as u32));
     let mut same = true;
-    let mut check = |g32: &mut Graph<i32>, g64: &mut Graph<i64>, same: bool| {
+    let check = |g32: &mut Graph<i32>, g64: &mut Graph<i64>, same: bool| {
         if let (true, Ok(a), Ok(b)) = (same, g32.maxflow(), g64.maxflow()) {
             assert_eq!(a, b, "i32 and i64 flows differ");
         }
