@@ -2,21 +2,27 @@
 
 use grasp::grabcut::Rect;
 use grasp::render::{DepthImage, demo_scene, varied_scene};
-use grasp::{Error, LocateParams, locate};
+use grasp::render::{Rendered, SceneSpec};
+use grasp::{Error, LocateParams, Located, locate};
 
-#[test]
-fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
-    let spec = demo_scene();
-    let r = spec.render().unwrap();
-    let rect = r.operator_box(0.15).unwrap();
-    let found = locate(
+/// `locate` with the default settings on a rendered frame.
+pub(crate) fn locate_default(spec: &SceneSpec, r: &Rendered, rect: Rect) -> Located {
+    locate(
         &r.color,
         &r.depth,
         &spec.camera,
         rect,
         &LocateParams::default(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
+    let spec = demo_scene();
+    let r = spec.render().unwrap();
+    let rect = r.operator_box(0.15).unwrap();
+    let found = locate_default(&spec, &r, rect);
     let truth = r.target_centroid.unwrap();
     let err = found.base_xyz - truth;
     assert!(err.iter().all(|e| e.abs() < 0.008), "{err:?}");
@@ -30,14 +36,7 @@ fn the_demo_bottle_is_found_within_8_mm_and_the_plain_method_is_not() {
     let plain = found.plain_base_xyz.unwrap() - truth;
     assert!(plain.norm() > 0.02, "{plain:?}");
     // Same input, same output.
-    let again = locate(
-        &r.color,
-        &r.depth,
-        &spec.camera,
-        rect,
-        &LocateParams::default(),
-    )
-    .unwrap();
+    let again = locate_default(&spec, &r, rect);
     assert_eq!(found.base_xyz, again.base_xyz);
     assert_eq!(found.mask, again.mask);
 }
@@ -49,14 +48,7 @@ fn varied_scenes_meet_the_papers_8_mm_bound() {
         let spec = varied_scene(i);
         let r = spec.render().unwrap();
         let rect = r.operator_box(0.15).unwrap();
-        let found = locate(
-            &r.color,
-            &r.depth,
-            &spec.camera,
-            rect,
-            &LocateParams::default(),
-        )
-        .unwrap();
+        let found = locate_default(&spec, &r, rect);
         let truth = r.target_centroid.unwrap();
         let err = found.base_xyz - truth;
         assert!(err.iter().all(|e| e.abs() < 0.008), "scene {i}: {err:?}");
@@ -82,14 +74,7 @@ fn a_turned_box_gives_the_yaw_of_its_narrow_side() {
     );
     let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
-    let found = locate(
-        &r.color,
-        &r.depth,
-        &spec.camera,
-        rect,
-        &LocateParams::default(),
-    )
-    .unwrap();
+    let found = locate_default(&spec, &r, rect);
     // The narrow side is the box's own y axis: yaw + pi/2, modulo pi.
     let want = yaw + std::f64::consts::FRAC_PI_2;
     let d = (found.geometry.yaw - want).rem_euclid(std::f64::consts::PI);
@@ -120,36 +105,15 @@ fn bad_frames_are_typed_errors() {
         locate(&r.color, &empty, &spec.camera, rect, &rgb_only),
         Err(Error::NoDepth { .. })
     ));
-    assert!(matches!(
-        locate(
-            &r.color,
-            &r.depth,
-            &spec.camera,
-            Rect::new(700, 10, 20, 20),
-            &p
-        ),
-        Err(Error::Segmentation(_))
-    ));
-    assert!(matches!(
-        locate(
-            &r.color,
-            &r.depth,
-            &spec.camera,
-            Rect::new(10, 10, 0, 20),
-            &p
-        ),
-        Err(Error::Segmentation(_))
-    ));
-    assert!(matches!(
-        locate(
-            &r.color,
-            &r.depth,
-            &spec.camera,
-            Rect::new(0, 0, 640, 480),
-            &p
-        ),
-        Err(Error::Segmentation(_))
-    ));
+    // Outside the image, empty, covering the whole image.
+    for bad in [
+        Rect::new(700, 10, 20, 20),
+        Rect::new(10, 10, 0, 20),
+        Rect::new(0, 0, 640, 480),
+    ] {
+        let e = locate(&r.color, &r.depth, &spec.camera, bad, &p).unwrap_err();
+        assert!(matches!(e, Error::Segmentation(_)), "{e}");
+    }
     let mut cam = spec.camera.clone();
     cam.fx = f64::NAN;
     assert!(matches!(

@@ -1,9 +1,11 @@
 //! Planning the grasp of a located target.
 
+use grasp::Error;
 use grasp::kinematics::SerialChain;
 use grasp::render::demo_scene;
 use grasp::trajectory::{Limits, PlanOptions, SegmentKind};
-use grasp::{Error, LocateParams, locate};
+
+use crate::locate::locate_default;
 
 fn paper_start() -> Vec<f64> {
     [0.0f64, -83.4, 110.6, -30.0, 0.0]
@@ -17,14 +19,7 @@ fn the_demo_grasp_is_planned_clear_and_valid() {
     let spec = demo_scene();
     let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
-    let found = locate(
-        &r.color,
-        &r.depth,
-        &spec.camera,
-        rect,
-        &LocateParams::default(),
-    )
-    .unwrap();
+    let found = locate_default(&spec, &r, rect);
     let scene = grasp::scene_of(
         &found,
         &spec.camera,
@@ -63,14 +58,7 @@ fn a_target_out_of_reach_is_an_error() {
     let spec = demo_scene();
     let r = spec.render().unwrap();
     let rect = r.operator_box(0.15).unwrap();
-    let mut found = locate(
-        &r.color,
-        &r.depth,
-        &spec.camera,
-        rect,
-        &LocateParams::default(),
-    )
-    .unwrap();
+    let mut found = locate_default(&spec, &r, rect);
     found.base_xyz.x += 2.0;
     let e = grasp::plan(
         &found,
