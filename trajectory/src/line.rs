@@ -126,12 +126,39 @@ pub(crate) fn solve_point(
         IkMode::PositionAndAxis(ToolAxis::Z)
     };
     let mut options = IkOptions::default();
+    // From the seed alone first: a solution found there is the seed's own branch.
+    options.restarts = 0;
+    match chain.ik(&target, seed, mode, &options) {
+        Ok(sol) => return Ok(sol.q),
+        Err(e) if restarts == 0 => return Err(e.to_string()),
+        Err(_) => {}
+    }
+    // Random restarts find a solution, not the nearest one: collect a few from
+    // independent restart sequences and keep the one nearest the seed (largest
+    // joint change), so the approach does not swing the arm round needlessly.
     options.restarts = restarts;
-    chain
-        .ik(&target, seed, mode, &options)
-        .map(|s| s.q)
-        .map_err(|e| e.to_string())
+    let mut best: Option<Vec<f64>> = None;
+    let mut last_err = String::new();
+    for k in 0..NEAREST_TRIES {
+        options.seed = k;
+        match chain.ik(&target, seed, mode, &options) {
+            Ok(sol) => {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| max_step(&sol.q, seed) < max_step(b, seed))
+                {
+                    best = Some(sol.q);
+                }
+            }
+            Err(e) => last_err = e.to_string(),
+        }
+    }
+    best.ok_or(last_err)
 }
+
+/// Independent restart sequences tried by [`solve_point`] when the seed's own
+/// attempt fails.
+const NEAREST_TRIES: u64 = 6;
 
 /// The wrist roll (last joint, assumed to turn about the approach axis) that
 /// points the tool x axis along `jaw`, or along `-jaw` (the same grasp), whichever

@@ -303,3 +303,50 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn numeric_arms_plan_valid_grasps() {
+    let v: serde_json::Value =
+        serde_json::from_str(include_str!("../../kinematics/tests/data/arms.json")).unwrap();
+    let cases = [
+        (
+            "ur5",
+            vec![0.0, -1.2, 1.2, -1.57, -1.57, 0.0],
+            Vector3::new(0.4, 0.2, 0.1),
+        ),
+        (
+            "panda",
+            vec![0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8],
+            Vector3::new(0.5, 0.1, 0.2),
+        ),
+    ];
+    for (name, start, e) in cases {
+        let arm = kinematics::Arm::from_json(&v[name]).unwrap().chain;
+        let target = GraspTarget {
+            position: e,
+            height: 0.1,
+            orientation: ToolOrientation::default(),
+        };
+        let plan = plan_grasp(
+            &arm,
+            &start,
+            &target,
+            &Scene::default(),
+            &PlanOptions::default(),
+        )
+        .unwrap();
+        let v = plan
+            .validate(&arm, &Limits::for_chain(&arm, 0.5, 1.0), 0.005, 1e-4)
+            .unwrap();
+        assert!(
+            v.line_deviation < 1e-4 && v.velocity_ratio <= 1.0 + 1e-9,
+            "{name}: {v:?}"
+        );
+        assert!((tool(&arm, &plan.q_grasp) - e).norm() < 1e-6, "{name}");
+        let down = arm.fk(&plan.q_grasp).unwrap().rotation * Vector3::z();
+        assert!(
+            (down + Vector3::z()).norm() < 1e-6,
+            "{name}: tool axis {down:?}"
+        );
+    }
+}
