@@ -22,10 +22,12 @@
 //!    `l` (across the view): the visible points give the lateral extent
 //!    `[l_lo, l_hi]` (0.2 % / 99.8 % quantiles, widened by the pixels the
 //!    erosion took off) and the near side `v_front`. The
-//!    hidden back is not seen; the footprint is assumed as deep as it is wide
-//!    (true of cylinders, spheres and boxes seen face-on or corner-on), or as deep
-//!    as the visible points reach if they reach further (a visible top).
-//!    Centre: `l = (l_lo + l_hi) / 2`, `v = v_front + max(w, v_back - v_front) / 2`.
+//!    hidden back is not seen. The footprint is assumed as deep as it is wide
+//!    (true of cylinders, spheres and square boxes), or as deep as the visible
+//!    points reach if further; but if a flat top face is seen whole (points
+//!    within 4 mm of the top spanning the width) and its depth differs from the
+//!    width by more than -30 % / +40 %, its far edge is taken as the back.
+//!    Centre: `l = (l_lo + l_hi) / 2`, `v = v_front + depth / 2`.
 //! 5. Yaw: the principal axes of the footprint of the top part of the points
 //!    (the top face is the most completely seen); the jaws close along the minor
 //!    axis, across the narrow side.
@@ -223,6 +225,30 @@ fn largest_cluster(grid: &[Option<Point3<f64>>], w: u32, h: u32) -> Vec<Point3<f
 
 /// Largest distance between the points of neighbouring pixels of one surface, metres.
 const CLUSTER_GAP: f64 = 0.015;
+
+/// Points within this of the top belong to a flat top face, metres.
+const TOP_BAND: f64 = 0.004;
+
+/// The far edge (along `vdir`) of a flat top face, if the top points form one:
+/// at least 50 of them spanning 85 % of the visible width.
+fn top_face_depth(
+    top: &[&Point3<f64>],
+    rel: &dyn Fn(&Point3<f64>) -> Vector3<f64>,
+    vdir: &Vector3<f64>,
+    ldir: &Vector3<f64>,
+    width: f64,
+) -> Option<f64> {
+    if top.len() < 50 {
+        return None;
+    }
+    let mut ls: Vec<f64> = top.iter().map(|p| ldir.dot(&rel(p))).collect();
+    let spread = quantile(&mut ls, 1.0 - EXTREME) - quantile(&mut ls, EXTREME);
+    if spread < 0.85 * width {
+        return None;
+    }
+    let mut vs: Vec<f64> = top.iter().map(|p| vdir.dot(&rel(p))).collect();
+    Some(quantile(&mut vs, 1.0 - EXTREME))
+}
 
 /// The `q`-quantile (0..=1) of `v` (sorted in place).
 fn quantile(v: &mut [f64], q: f64) -> f64 {
@@ -432,7 +458,27 @@ pub fn estimate(
     let cam_z = (cam.base_from_camera.inverse() * Point3::from(mean)).z;
     let eroded = f64::from(params.erode) * cam_z / cam.fx.min(cam.fy);
     let width = l_hi - l_lo + 2.0 * eroded;
-    let deep = width.max(v_back - v_front + eroded);
+    // A flat top seen whole (its points span the full width) shows the depth
+    // itself; otherwise the footprint is taken as deep as it is wide.
+    let top_face: Vec<&Point3<f64>> = above
+        .iter()
+        .filter(|p| support.height_of(p) > height - TOP_BAND)
+        .collect();
+    let square = width.max(v_back - v_front + eroded);
+    // The top face's own depth is trusted only when it clearly says the footprint
+    // is not square (the square rule is the better estimate otherwise: the far
+    // rim is a silhouette, eroded and noisy).
+    let deep = match top_face_depth(&top_face, &rel, &vdir, &ldir, width - 2.0 * eroded) {
+        Some(top_back) => {
+            let d = top_back - v_front + eroded;
+            if d < 0.7 * width || d > 1.4 * width {
+                d
+            } else {
+                square
+            }
+        }
+        None => square,
+    };
     let centroid = support.point
         + vdir * (v_front + 0.5 * deep)
         + ldir * (0.5 * (l_lo + l_hi))

@@ -173,3 +173,20 @@ fn an_absurd_camera_is_refused_by_the_renderer() {
     spec.camera.height = 100_000;
     assert!(matches!(spec.render(), Err(Error::TooLarge { .. })));
 }
+
+#[test]
+fn a_long_box_seen_face_on_or_end_on_is_not_taken_as_square() {
+    // 16 x 6 cm, 12 cm tall, its top visible, with the long side across the view
+    // (the square-footprint rule would put the point 5 cm too deep) and along it.
+    let view = (0.27f64 + 0.05).atan2(1.02 - 0.15); // camera to target, about z
+    for yaw in [view + std::f64::consts::FRAC_PI_2, view] {
+        let mut spec = demo_scene();
+        let z0 = spec.table.height;
+        let size = nalgebra::Vector3::new(0.16, 0.06, 0.12);
+        spec.objects[0] = grasp::render::Object::box_on(1.02, 0.27, z0, size, yaw, [40, 140, 60]);
+        let r = spec.render().unwrap();
+        let found = locate_default(&spec, &r, r.operator_box(0.15).unwrap());
+        let err = found.base_xyz - r.target_centroid.unwrap();
+        assert!(err.iter().all(|e| e.abs() < 0.008), "yaw {yaw}: {err:?}");
+    }
+}
