@@ -584,7 +584,7 @@ pub fn plan_grasp(
     let mut raise = 0.0;
     loop {
         let p = e - approach_dir * (target.height + raise);
-        let lifted = options.descend_period.is_none() && raise > 0.0;
+        let lifted = raise > 0.0;
         let q_p = solve_point(chain, &p, &target.orientation, start, 100).map_err(|reason| {
             Error::Unreachable {
                 segment: "pre-grasp",
