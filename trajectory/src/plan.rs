@@ -596,7 +596,8 @@ pub fn plan_grasp(
         // More points on a longer line, so the spacing stays that of the asked N.
         let points = if lifted {
             let grow = (target.height + raise) / target.height;
-            ((options.points - 1) as f64 * grow).ceil() as usize + 1
+            (((options.points - 1) as f64 * grow).ceil() as usize + 1)
+                .min(crate::line::MAX_LINE_POINTS.max(options.points))
         } else {
             options.points
         };
