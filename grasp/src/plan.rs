@@ -116,11 +116,13 @@ pub fn scene_of(
 }
 
 /// Plans the grasp of a located target from `start`: P = E + d z, the gripper
-/// pointing down and turned to the located yaw, clear of [`scene_of`]'s obstacles.
+/// pointing down and turned to the located yaw, clear of [`scene_of`]'s
+/// obstacles (its depth balls within 0.5 m of the arm's way: the tool's straight
+/// way from its start to above the target, and the column from the base).
 ///
 /// # Errors
-/// From [`trajectory::plan_grasp`]: an unreachable target, a collision no raise
-/// of P avoids, a start outside the joint limits.
+/// [`crate::Error::Trajectory`]: a start of the wrong length or outside the
+/// limits, an unreachable target, a collision no raise of P avoids.
 pub fn plan(
     located: &Located,
     camera: &Camera,
@@ -137,6 +139,32 @@ pub fn plan(
             yaw: Some(located.geometry.yaw),
         },
     };
-    let scene = scene_of(located, camera, depth, &ObstacleParams::default());
+    let mut scene = scene_of(located, camera, depth, &ObstacleParams::default());
+    // Keep the depth balls near the way the arm will go: within 0.5 m of the
+    // tool's straight way from its start to above the target, or of the
+    // column from the arm's base up to there.
+    let tool_start = chain
+        .fk(start)
+        .map_err(trajectory::Error::from)?
+        .translation
+        .vector;
+    let above = located.base_xyz.coords + Vector3::z() * (located.geometry.height + 0.3);
+    let base = chain.base().translation.vector;
+    let near = |c: &Point3<f64>| {
+        let point = Obstacle::Sphere {
+            centre: *c,
+            radius: 0.0,
+        };
+        [(tool_start, above), (base, above)].iter().any(|(a, b)| {
+            point.distance_to_segment(&Point3::from(*a), &Point3::from(*b)) < NEAR_PATH
+        })
+    };
+    scene.obstacles.retain(|o| match o {
+        Obstacle::Sphere { centre, .. } => near(centre),
+        _ => true,
+    });
     Ok(plan_grasp(chain, start, &target, &scene, options)?)
 }
+
+/// Depth balls farther than this from the arm's way are left out, metres.
+const NEAR_PATH: f64 = 0.5;
