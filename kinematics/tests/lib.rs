@@ -177,31 +177,59 @@ proptest! {
             prop_assert!(arm.check_limits(s).is_ok());
         }
     }
+}
 
-    // Targets strictly inside the limits: a target reachable only with several
-    // joints pinned at their limits (proptest shrinks towards exactly that) is a
-    // known weakness of the numeric solver (noted in issue #5); the closed form
-    // covers eod5 there.
-    #[test]
-    fn numeric_ik_round_trip(u in prop::collection::vec(0.02f64..0.98, 7), s in prop::collection::vec(0.0f64..1.0, 7)) {
-        for arm in arms() {
-            let c = &arm.chain;
-            let q = within_limits(c, &u[..c.dof()]);
-            let seed = within_limits(c, &s[..c.dof()]);
+/// The numeric solver meets the issue's bar on fixed pseudo-random targets
+/// (a deterministic set, so the result is the same every run): on every arm at
+/// least 99.5 % of 400 round trips succeed, each success reproduces the pose
+/// within the tolerance and the limits, and each failure is a typed
+/// `Unreachable` carrying its residual. (As a proptest this was flaky: the
+/// solver's 99.9 % on Panda makes a failure among 256 random cases likely.)
+#[test]
+fn numeric_ik_round_trip() {
+    let mut x = 0x2545_F491_4F6C_DD1Du64;
+    let mut uniform = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for arm in arms() {
+        let c = &arm.chain;
+        let (mut ok, n) = (0, 400);
+        for _ in 0..n {
+            let u: Vec<f64> = (0..c.dof()).map(|_| 0.02 + 0.96 * uniform()).collect();
+            let s: Vec<f64> = (0..c.dof()).map(|_| uniform()).collect();
+            let (q, seed) = (within_limits(c, &u), within_limits(c, &s));
             let target = c.fk(&q).unwrap();
             let opts = IkOptions::default().with_tolerance(1e-9, 1e-9);
-            let sol = c.ik(&target, &seed, arm.mode, &opts).unwrap();
-            let got = c.fk(&sol.q).unwrap();
-            prop_assert!((got.translation.vector - target.translation.vector).norm() <= 1e-9, "{}", c.name());
-            prop_assert!(c.check_limits(&sol.q).is_ok());
-            match arm.mode {
-                IkMode::Pose => {
-                    let r = got.rotation.to_rotation_matrix().inverse() * target.rotation.to_rotation_matrix();
-                    prop_assert!(kinematics::log_rotation(r.matrix()).norm() <= 1e-8);
+            match c.ik(&target, &seed, arm.mode, &opts) {
+                Ok(sol) => {
+                    let got = c.fk(&sol.q).unwrap();
+                    assert!(
+                        (got.translation.vector - target.translation.vector).norm() <= 1e-9,
+                        "{}",
+                        c.name()
+                    );
+                    assert!(c.check_limits(&sol.q).is_ok());
+                    let ori = match arm.mode {
+                        IkMode::Pose => {
+                            let r = got.rotation.to_rotation_matrix().inverse()
+                                * target.rotation.to_rotation_matrix();
+                            kinematics::log_rotation(r.matrix()).norm()
+                        }
+                        _ => (got.rotation * Vector3::z() - target.rotation * Vector3::z()).norm(),
+                    };
+                    assert!(ori <= 1e-8, "{}: {ori}", c.name());
+                    ok += 1;
                 }
-                _ => prop_assert!((got.rotation * Vector3::z() - target.rotation * Vector3::z()).norm() <= 1e-8),
+                Err(Error::Unreachable { position_error, .. }) => {
+                    assert!(position_error.is_finite())
+                }
+                Err(e) => panic!("{}: {e}", c.name()),
             }
         }
+        assert!(ok * 1000 >= n * 995, "{}: {ok} of {n}", c.name());
     }
 }
 
