@@ -173,6 +173,24 @@ impl<C: Capacity> Core<C> {
         n.parent != TERMINAL || (tr < C::ZERO) != (n.flags & IS_SINK != 0)
     }
 
+    /// Sets node `i`'s terminal capacities to `source` and `sink` (checked),
+    /// where `current` holds the ones it had: the difference goes to
+    /// [`Core::add_terminal`], so flow already pushed is kept.
+    pub(crate) fn set_terminals(
+        &mut self,
+        i: u32,
+        current: &mut (C, C),
+        source: C,
+        sink: C,
+    ) -> Result<()> {
+        super::check_capacity(source, "a source link")?;
+        super::check_capacity(sink, "a sink link")?;
+        let (s0, t0) = *current;
+        self.add_terminal(i, source.sub(s0), sink.sub(t0))?;
+        *current = (source, sink);
+        Ok(())
+    }
+
     /// Adds source and sink capacity to a node's terminal links (either may be
     /// negative when changing a solved graph), folding the common part into the
     /// flow as BK's `add_tweights` does: a node's cut cost is

@@ -10,7 +10,7 @@
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
-use super::{EdgeId, MaxFlow, NodeId, Segment, check_capacity, check_edge_pair};
+use super::{EdgeId, MaxFlow, NodeId, Segment, check_edge_pair};
 use crate::error::{Error, Result};
 
 #[derive(Debug, Clone, Default)]
@@ -337,12 +337,8 @@ impl<C: Capacity> MaxFlow<C> for Graph<C> {
 
     fn set_terminal_capacities(&mut self, node: NodeId, source: C, sink: C) -> Result<()> {
         let i = self.check_node(node)?;
-        check_capacity(source, "a source link")?;
-        check_capacity(sink, "a sink link")?;
-        let (s0, t0) = self.terminals[i as usize];
-        self.core.add_terminal(i, source.sub(s0), sink.sub(t0))?;
-        self.terminals[i as usize] = (source, sink);
-        Ok(())
+        self.core
+            .set_terminals(i, &mut self.terminals[i as usize], source, sink)
     }
 
     fn terminal_capacities(&self, node: NodeId) -> Result<(C, C)> {

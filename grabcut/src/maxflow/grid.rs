@@ -15,7 +15,7 @@ use std::ops::Range;
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
-use super::{MaxFlow, NodeId, Segment, check_capacity, check_edge_pair, split_residual};
+use super::{MaxFlow, NodeId, Segment, check_edge_pair, split_residual};
 use crate::error::{Error, Result};
 
 /// The neighbourhood of a [`GridGraph`].
@@ -352,12 +352,8 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
 
     fn set_terminal_capacities(&mut self, node: NodeId, source: C, sink: C) -> Result<()> {
         let p = self.padded_of(node)?;
-        check_capacity(source, "a source link")?;
-        check_capacity(sink, "a sink link")?;
-        let (s0, t0) = self.terminals[p as usize];
-        self.core.add_terminal(p, source.sub(s0), sink.sub(t0))?;
-        self.terminals[p as usize] = (source, sink);
-        Ok(())
+        self.core
+            .set_terminals(p, &mut self.terminals[p as usize], source, sink)
     }
 
     fn terminal_capacities(&self, node: NodeId) -> Result<(C, C)> {
