@@ -37,7 +37,7 @@ use nalgebra::{Matrix2, Point3, Vector3};
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
-use crate::render::DepthImage;
+use crate::render::{DepthImage, hash01};
 
 /// The quantile taken as an extreme of the (median-filtered) points.
 const EXTREME: f64 = 0.002;
@@ -127,19 +127,24 @@ pub(crate) fn dilate(mask: &GrayImage, r: u32) -> GrayImage {
     morph(mask, r, false)
 }
 
-fn morph(mask: &GrayImage, r: u32, shrink: bool) -> GrayImage {
-    let (w, h) = mask.dimensions();
-    let mut out = GrayImage::new(w, h);
-    // Only the mask's bounding box, grown by r, can change.
+/// The mask's bounding box `(x0, y0, x1, y1)`, inclusive; `None` if it is empty.
+fn mask_bbox(mask: &GrayImage) -> Option<(u32, u32, u32, u32)> {
     let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
     for (x, y, p) in mask.enumerate_pixels() {
         if p.0[0] > 0 {
             (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
         }
     }
-    if x0 == u32::MAX {
+    (x0 != u32::MAX).then_some((x0, y0, x1, y1))
+}
+
+fn morph(mask: &GrayImage, r: u32, shrink: bool) -> GrayImage {
+    let (w, h) = mask.dimensions();
+    let mut out = GrayImage::new(w, h);
+    // Only the mask's bounding box, grown by r, can change.
+    let Some((x0, y0, x1, y1)) = mask_bbox(mask) else {
         return out;
-    }
+    };
     let (x0, y0) = (x0.saturating_sub(r), y0.saturating_sub(r));
     let (x1, y1) = ((x1 + r).min(w - 1), (y1 + r).min(h - 1));
     let (bw, bh) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
@@ -184,15 +189,15 @@ fn morph(mask: &GrayImage, r: u32, shrink: bool) -> GrayImage {
 /// within [`CLUSTER_GAP`] of each other: the target's own surface, without
 /// slivers of what stands in front of or behind it that the mask took in.
 fn largest_cluster(grid: &[Option<Point3<f64>>], w: u32, h: u32) -> Vec<Point3<f64>> {
-    let mut label = vec![u32::MAX; grid.len()];
+    let mut seen = vec![false; grid.len()];
     let mut best: Vec<usize> = Vec::new();
     let mut stack = Vec::new();
     for seed in 0..grid.len() {
-        if grid[seed].is_none() || label[seed] != u32::MAX {
+        if grid[seed].is_none() || seen[seed] {
             continue;
         }
         let mut members = vec![seed];
-        label[seed] = seed as u32;
+        seen[seed] = true;
         stack.push(seed);
         while let Some(i) = stack.pop() {
             let p = grid[i].expect("labelled pixels have points");
@@ -204,11 +209,11 @@ fn largest_cluster(grid: &[Option<Point3<f64>>], w: u32, h: u32) -> Vec<Point3<f
                         continue;
                     }
                     let j = (ny * i64::from(w) + nx) as usize;
-                    if label[j] == u32::MAX
+                    if !seen[j]
                         && let Some(q) = grid[j]
                         && (q - p).norm() < CLUSTER_GAP
                     {
-                        label[j] = seed as u32;
+                        seen[j] = true;
                         members.push(j);
                         stack.push(j);
                     }
@@ -257,19 +262,6 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
     v[i]
 }
 
-/// A tiny deterministic generator for RANSAC.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-}
-
 /// RANSAC plane through `pts` with normal within 30 degrees of `up` (if given), refined
 /// on its inliers; `None` without a plane holding a quarter of the points.
 pub(crate) fn fit_support(
@@ -281,11 +273,12 @@ pub(crate) fn fit_support(
     if pts.len() < 30 {
         return None;
     }
-    let mut rng = SplitMix(0x5EED);
     let mut best: Option<(usize, Plane)> = None;
-    for _ in 0..200 {
-        let pick = |r: &mut SplitMix| pts[(r.next() % pts.len() as u64) as usize];
-        let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+    for k in 0..200u64 {
+        // Deterministic draws: a hash of (trial, corner).
+        let pick =
+            |c: u64| pts[((hash01(0x5EED, k, c) * pts.len() as f64) as usize).min(pts.len() - 1)];
+        let (a, b, c) = (pick(0), pick(1), pick(2));
         let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-12) else {
             continue;
         };
@@ -366,10 +359,16 @@ pub fn estimate(
     // neighbourhood within the mask: sensor noise (a few mm at 1 m) would
     // otherwise push the extreme percentiles below outwards by ~2 sigma.
     let collect = |m: &GrayImage| -> Vec<Point3<f64>> {
-        let mut grid: Vec<Option<Point3<f64>>> = vec![None; (w * h) as usize];
+        // A grid of the mask's bounding box only: the clustering needs pixel
+        // neighbours, not the whole frame.
+        let Some((bx, by, bx1, by1)) = mask_bbox(m) else {
+            return Vec::new();
+        };
+        let (gw, gh) = (bx1 - bx + 1, by1 - by + 1);
+        let mut grid: Vec<Option<Point3<f64>>> = vec![None; (gw * gh) as usize];
         let mut window = Vec::with_capacity(25);
-        for (u, v, px) in m.enumerate_pixels() {
-            if px.0[0] == 0 || depth_at(depth, scale, u, v).is_none() {
+        for (v, u) in (by..=by1).flat_map(|v| (bx..=bx1).map(move |u| (v, u))) {
+            if m.get_pixel(u, v).0[0] == 0 || depth_at(depth, scale, u, v).is_none() {
                 continue;
             }
             window.clear();
@@ -388,9 +387,9 @@ pub fn estimate(
                 }
             }
             let z = quantile(&mut window, 0.5);
-            grid[(v * w + u) as usize] = Some(base_point(cam, u, v, z));
+            grid[((v - by) * gw + (u - bx)) as usize] = Some(base_point(cam, u, v, z));
         }
-        largest_cluster(&grid, w, h)
+        largest_cluster(&grid, gw, gh)
     };
     let mut pts = collect(&erode(mask, params.erode));
     if pts.len() < 20 {

@@ -262,7 +262,7 @@ impl Rendered {
 }
 
 /// A uniform number in [0, 1) from a hash of the inputs (SplitMix64 finaliser).
-fn hash01(a: u64, b: u64, c: u64) -> f64 {
+pub(crate) fn hash01(a: u64, b: u64, c: u64) -> f64 {
     let mut z = a
         .wrapping_mul(0x9E37_79B9_7F4A_7C15)
         .wrapping_add(b.wrapping_mul(0xBF58_476D_1CE4_E5B9))
