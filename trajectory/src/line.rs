@@ -399,9 +399,12 @@ impl LineSegment {
     /// From forward kinematics.
     pub fn max_deviation(&self, chain: &SerialChain, per_interval: usize) -> Result<f64> {
         let m = (self.spline.points() - 1) * (per_interval + 1);
+        let n = self.spline.dof();
+        let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut worst = 0.0f64;
         for i in 0..=m {
-            let (q, _, _) = self.spline.eval(i as f64 / m as f64);
+            self.spline
+                .eval_into(i as f64 / m as f64, &mut q, &mut dq, &mut ddq);
             let p = chain.fk(&q)?.translation.vector;
             worst = worst.max(segment_distance(&p, &self.from, &self.to));
         }

@@ -449,6 +449,7 @@ impl Plan {
             }
         }
         // The line, between samples too (joints linear between samples).
+        let mut mid = vec![0.0; samples.dof];
         for i in 1..samples.len() {
             let kind = self.segments[samples.segment[i]].kind;
             if !matches!(kind, SegmentKind::Descend | SegmentKind::Lift)
@@ -458,12 +459,12 @@ impl Plan {
             }
             // The sample itself and the midpoint of the chord to the previous one
             // (where linear interpolation strays furthest).
-            let mid: Vec<f64> = samples
-                .q(i - 1)
-                .iter()
-                .zip(samples.q(i))
-                .map(|(a, b)| 0.5 * (a + b))
-                .collect();
+            for (m, (a, b)) in mid
+                .iter_mut()
+                .zip(samples.q(i - 1).iter().zip(samples.q(i)))
+            {
+                *m = 0.5 * (a + b);
+            }
             for q in [&mid[..], samples.q(i)] {
                 let p = chain.fk(q)?.translation.vector;
                 let d = segment_distance(&p, &self.pre_grasp, &self.grasp);
@@ -748,7 +749,9 @@ fn first_contact_along(
             }
             return Ok(None);
         }
-        steps *= 2;
+        // Enough instants for the bound in one more pass (the motion between
+        // instants shrinks in proportion), not a doubling at a time.
+        steps = ((steps as f64 * worst / step_bound).ceil() as usize + 1).min(1 << 14);
     }
 }
 
