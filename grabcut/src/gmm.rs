@@ -209,6 +209,30 @@ impl Gaussian {
         self.inv4.is_some()
     }
 
+    /// The colour part's inverse Cholesky factor (lower triangle, row by row)
+    /// and its `ln det`.
+    pub(crate) fn inv3_lower(&self) -> ([f64; 6], f64) {
+        let a = &self.inv3;
+        (
+            [a[0][0], a[1][0], a[1][1], a[2][0], a[2][1], a[2][2]],
+            self.logdet3,
+        )
+    }
+
+    /// The 4-D inverse Cholesky factor (lower triangle, row by row) and its
+    /// `ln det`, when the component models depth.
+    pub(crate) fn inv4_lower(&self) -> Option<([f64; 10], f64)> {
+        self.inv4.as_ref().map(|(a, logdet)| {
+            (
+                [
+                    a[0][0], a[1][0], a[1][1], a[2][0], a[2][1], a[2][2], a[3][0], a[3][1],
+                    a[3][2], a[3][3],
+                ],
+                *logdet,
+            )
+        })
+    }
+
     /// `ln det + Mahalanobis^2` of a feature, the part of D_k that depends on k's
     /// Gaussian.
     #[inline]

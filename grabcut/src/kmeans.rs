@@ -7,6 +7,7 @@
 use crate::feature::{Feature, dist2, has_depth};
 use crate::parallel::{for_chunks_mut, map_chunks};
 use crate::rng::SplitMix64;
+use crate::simd::{mask, select, select_u32};
 
 /// k-means options.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,8 +89,9 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
     let mut labels = vec![0u8; n];
     let assign = |labels: &mut [u8], centres: &[Feature]| {
         for_chunks_mut(labels, |start, out| {
-            for (l, p) in out.iter_mut().zip(&points[start..]) {
-                *l = nearest_centre(p, centres);
+            let points = &points[start..start + out.len()];
+            for (l, p) in out.chunks_mut(BATCH).zip(points.chunks(BATCH)) {
+                nearest_centres(p, centres, l);
             }
         });
     };
@@ -118,22 +120,43 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
     labels
 }
 
-fn nearest_centre(p: &Feature, centres: &[Feature]) -> u8 {
-    let mut best = (f32::INFINITY, 0u8);
-    let with_depth = has_depth(p);
-    for (j, c) in centres.iter().enumerate() {
-        // f32 is plenty to pick the nearest centre; depth counts when both have it.
-        let (a, b, e) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-        let mut d = a * a + b * b + e * e;
-        if with_depth && has_depth(c) {
-            let z = p[3] - c[3];
-            d += z * z;
-        }
-        if d < best.0 {
-            best = (d, j as u8);
+/// Points per batch of [`nearest_centres`].
+const BATCH: usize = 32;
+
+/// The nearest centre of each of up to [`BATCH`] points, centre by centre over
+/// the batch so that the loop vectorises. f32 is plenty to pick the nearest
+/// centre; depth counts where both the point and the centre have it.
+#[allow(clippy::needless_range_loop)] // lanes of fixed-size arrays
+#[inline]
+fn nearest_centres(points: &[Feature], centres: &[Feature], out: &mut [u8]) {
+    let n = points.len();
+    let mut z = [[0.0f32; BATCH]; 4];
+    for l in 0..BATCH {
+        let p = points[if l < n { l } else { 0 }];
+        for c in 0..4 {
+            z[c][l] = p[c];
         }
     }
-    best.1
+    let mut best = [f32::INFINITY; BATCH];
+    let mut arg = [0u32; BATCH];
+    for (j, c) in centres.iter().enumerate() {
+        for l in 0..BATCH {
+            let (a, b, e, w) = (
+                z[0][l] - c[0],
+                z[1][l] - c[1],
+                z[2][l] - c[2],
+                z[3][l] - c[3],
+            );
+            // A missing depth on either side makes `w` NaN: left out.
+            let d = a * a + b * b + e * e + select(mask(w.is_nan()), 0.0, w * w);
+            let better = mask(d < best[l]);
+            best[l] = select(better, d, best[l]);
+            arg[l] = select_u32(better, j as u32, arg[l]);
+        }
+    }
+    for (o, &a) in out.iter_mut().zip(&arg) {
+        *o = a as u8;
+    }
 }
 
 /// Moves each centre to the mean of its points (depth mean over points with a

@@ -8,7 +8,9 @@ pub mod kmeans;
 pub mod maxflow;
 mod parallel;
 mod rng;
+mod score;
 mod segment;
+mod simd;
 mod support;
 
 pub use error::{Error, Result};

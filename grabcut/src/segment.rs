@@ -45,6 +45,7 @@ use crate::gmm::{Gmm, Stats};
 use crate::kmeans::{KMeansParams, kmeans};
 use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, NodeId, Segment};
 use crate::parallel::{for_chunks_mut, map_chunks};
+use crate::score::Scorer;
 use crate::support::{fit_support_plane, neighbourhood};
 
 /// Energies are turned into i32 capacities at this many units per energy unit.
@@ -588,6 +589,28 @@ fn pair_dist2(a: &Feature, b: &Feature, use_depth: bool) -> f64 {
     s
 }
 
+/// The runs of `a..b` (indices into a row-major image `w` wide) that stay in
+/// one row and outside `skip`.
+fn row_runs(
+    a: usize,
+    b: usize,
+    w: usize,
+    skip: Option<Rect>,
+) -> impl Iterator<Item = (usize, usize)> {
+    (a / w..b.div_ceil(w)).flat_map(move |y| {
+        let (r0, r1) = ((y * w).max(a), ((y + 1) * w).min(b));
+        let cut = skip.filter(|s| y >= s.y as usize && y < (s.y + s.height) as usize);
+        let pieces = match cut {
+            Some(s) => {
+                let (x0, x1) = (y * w + s.x as usize, y * w + (s.x + s.width) as usize);
+                [(r0, r1.min(x0)), (r0.max(x1), r1)]
+            }
+            None => [(r0, r1), (r1, r1)],
+        };
+        pieces.into_iter().filter(|&(p, q)| p < q)
+    })
+}
+
 /// Region costs of both labels, and their best components, for a box pixel.
 #[derive(Debug, Clone, Copy)]
 struct BoxCost {
@@ -605,8 +628,9 @@ struct State {
     labels: Vec<Label>,
     /// Component of every pixel in its side's mixture.
     comp: Vec<u8>,
-    /// Boundary weights per forward step, per pixel (0 past the border).
-    weights: Vec<Vec<f64>>,
+    /// Boundary weights per pixel and forward step (0 past the border and for
+    /// unused steps).
+    weights: Vec<[f64; 4]>,
     /// The box of free pixels (graph nodes); `None` when nothing is free.
     bbox: Option<Rect>,
     /// Folded t-link parts (source, sink) per box pixel, from hard neighbours
@@ -656,51 +680,53 @@ impl State {
             // Four times the scene's depth variance: "could be anywhere".
             (mean, (4.0 * (ss / c - mean * mean)).max(1.0))
         });
-        // Boundary weights (Eq. 4) with beta from the whole image (Eq. 5).
+        // Boundary weights (Eq. 4) with beta from the whole image (Eq. 5): first
+        // the squared differences of every forward pair (NaN past the border),
+        // summed chunk by chunk in order, then the weights in place.
         let steps = forward_steps(p.neighbourhood);
         let depth_pairs = use_depth && p.depth_in_boundary;
-        let (w, h) = (width as i64, height as i64);
-        let mut sum = 0.0f64;
-        let mut count = 0u64;
-        let mut d2: Vec<Vec<f64>> = Vec::with_capacity(steps.len());
-        for &(dx, dy, _) in steps {
-            let mut v = vec![f64::NAN; n];
-            for y in 0..h {
-                for x in 0..w {
+        let (wu, hu) = (width as usize, height as usize);
+        let mut weights = vec![[f64::NAN; 4]; n];
+        let parts = crate::parallel::map_chunks_mut(&mut weights, |start, out| {
+            let (mut sum, mut count) = (0.0f64, 0u64);
+            for (o, i) in out.iter_mut().zip(start..) {
+                let (x, y) = ((i % wu) as i64, (i / wu) as i64);
+                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
                     let (nx, ny) = (x + dx, y + dy);
-                    if nx < 0 || nx >= w || ny >= h {
+                    if nx < 0 || nx >= wu as i64 || ny >= hu as i64 {
                         continue;
                     }
-                    let i = (y * w + x) as usize;
-                    let j = (ny * w + nx) as usize;
+                    let j = ny as usize * wu + nx as usize;
                     let d = pair_dist2(&features[i], &features[j], depth_pairs);
-                    v[i] = d;
+                    o[s] = d;
                     sum += d;
                     count += 1;
                 }
             }
-            d2.push(v);
-        }
+            (sum, count)
+        });
+        let (sum, count) = parts
+            .into_iter()
+            .fold((0.0, 0), |(s, c), (ps, pc)| (s + ps, c + pc));
         let beta = if sum > f64::EPSILON && count > 0 {
             1.0 / (2.0 * sum / count as f64)
         } else {
             0.0
         };
-        let weights = d2
-            .into_iter()
-            .zip(steps)
-            .map(|(v, &(_, _, inv_dist))| {
-                v.into_iter()
-                    .map(|d| {
-                        if d.is_nan() {
-                            0.0
-                        } else {
-                            p.gamma * inv_dist * (-beta * d).exp()
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+        for_chunks_mut(&mut weights, |_, out| {
+            for o in out {
+                for (wt, &(_, _, inv_dist)) in o.iter_mut().zip(steps) {
+                    *wt = if wt.is_nan() {
+                        0.0
+                    } else {
+                        p.gamma * inv_dist * (-beta * *wt).exp()
+                    };
+                }
+                for wt in &mut o[steps.len()..] {
+                    *wt = 0.0;
+                }
+            }
+        });
         let comp = vec![0u8; n];
         let mut state = Self {
             boundary_const: 0.0,
@@ -748,47 +774,47 @@ impl State {
         let (sb, sf) = self.statistics(k);
         self.bg = Gmm::fit(&sb, None, self.depth_fallback);
         self.fg = Gmm::fit(&sf, None, self.depth_fallback);
-        self.assign(p.data_term);
+        self.assign_own_side(p.data_term, None);
         let (sb, sf) = self.statistics(k);
         self.bg = Gmm::fit(&sb, Some(&self.bg), self.depth_fallback);
         self.fg = Gmm::fit(&sf, Some(&self.fg), self.depth_fallback);
     }
 
-    /// The component of every pixel outside `b` on its own side; returns the sum
-    /// of their region costs.
-    fn assign_outside(&mut self, data_term: DataTerm, b: Rect) -> f64 {
-        let (features, labels, bg, fg) = (&self.features, &self.labels, &self.bg, &self.fg);
+    /// The component of every pixel outside `skip` (all pixels when `None`)
+    /// under its own side's mixture; returns the sum of their region costs.
+    fn assign_own_side(&mut self, data_term: DataTerm, skip: Option<Rect>) -> f64 {
+        let (features, labels) = (&self.features, &self.labels);
+        let (bg, fg) = (
+            Scorer::new(&self.bg, data_term),
+            Scorer::new(&self.fg, data_term),
+        );
         let w = self.width as usize;
-        let (x0, y0) = (b.x as usize, b.y as usize);
-        let (x1, y1) = (x0 + b.width as usize, y0 + b.height as usize);
-        let comp = &mut self.comp;
-        let parts = crate::parallel::map_chunks_mut(comp, |start, out| {
-            let mut e = 0.0;
-            for (o, i) in out.iter_mut().zip(start..) {
-                let (x, y) = (i % w, i / w);
-                if x >= x0 && x < x1 && y >= y0 && y < y1 {
-                    continue;
+        let parts = crate::parallel::map_chunks_mut(&mut self.comp, |start, out| {
+            let m = out.len();
+            let mut cost = vec![0.0f32; m];
+            let (mut fg_cost, mut fg_comp) = (vec![0.0f32; m], vec![0u8; m]);
+            let mut e = 0.0f64;
+            for (a, b) in row_runs(start, start + m, w, skip) {
+                let (o, r) = (a - start, b - start);
+                let n_fg = labels[a..b].iter().filter(|l| l.is_foreground()).count();
+                let first = if n_fg == b - a { &fg } else { &bg };
+                first.score(&features[a..b], &mut cost[o..r], &mut out[o..r]);
+                if n_fg > 0 && n_fg < b - a {
+                    // A run with both labels (a mask initialisation): score it
+                    // under the foreground model too and take each pixel's own.
+                    fg.score(&features[a..b], &mut fg_cost[o..r], &mut fg_comp[o..r]);
+                    for j in o..r {
+                        if labels[start + j].is_foreground() {
+                            cost[j] = fg_cost[j];
+                            out[j] = fg_comp[j];
+                        }
+                    }
                 }
-                let g = if labels[i].is_foreground() { fg } else { bg };
-                *o = g.cost_and_component(&features[i], data_term).1;
-                let (c, k) = g.cost_and_component(&features[i], data_term);
-                e += c;
-                *o = k;
+                e += cost[o..r].iter().map(|&c| f64::from(c)).sum::<f64>();
             }
             e
         });
         parts.into_iter().sum()
-    }
-
-    /// Each pixel's component on its own side.
-    fn assign(&mut self, data_term: DataTerm) {
-        let (features, labels, bg, fg) = (&self.features, &self.labels, &self.bg, &self.fg);
-        for_chunks_mut(&mut self.comp, |start, out| {
-            for (o, i) in out.iter_mut().zip(start..) {
-                let g = if labels[i].is_foreground() { fg } else { bg };
-                *o = g.cost_and_component(&features[i], data_term).1;
-            }
-        });
     }
 
     /// Sufficient statistics per (side, component), summed chunk by chunk in order.
@@ -849,7 +875,7 @@ impl State {
                         }
                         let j = (ny * w + nx) as usize;
                         if fi != self.labels[j].is_foreground() {
-                            e += self.weights[s][i];
+                            e += self.weights[i][s];
                         }
                     }
                 }
@@ -892,7 +918,7 @@ impl State {
                         continue;
                     }
                     let j = (ny * i64::from(w) + nx) as usize;
-                    let wt = self.weights[s][i];
+                    let wt = self.weights[i][s];
                     match (inside(x, y), inside(nx, ny)) {
                         (true, true) => {
                             let node = NodeId::new(
@@ -944,7 +970,7 @@ impl State {
             // 1. Region costs of both labels (and their components) for the box,
             //    and of the fixed label for the other pixels, under the current models.
             let costs = self.box_costs(p.data_term, bbox);
-            let outside = self.assign_outside(p.data_term, bbox);
+            let outside = self.assign_own_side(p.data_term, Some(bbox));
             let unary_box = |labels: &[Label], width: usize| -> f64 {
                 costs
                     .iter()
@@ -1051,24 +1077,40 @@ impl State {
 
     /// Both labels' region costs and components for every box pixel.
     fn box_costs(&self, data_term: DataTerm, bbox: Rect) -> Vec<BoxCost> {
-        let (features, bg, fg, width) = (&self.features, &self.bg, &self.fg, self.width as usize);
-        let bw = bbox.width as usize;
-        map_chunks(bw * bbox.height as usize, |a, b| {
-            (a..b)
-                .map(|q| {
-                    let f =
-                        &features[(bbox.y as usize + q / bw) * width + bbox.x as usize + q % bw];
-                    let ((cb, kb), (cf, kf)) = (
-                        bg.cost_and_component(f, data_term),
-                        fg.cost_and_component(f, data_term),
-                    );
-                    BoxCost { cb, cf, kb, kf }
-                })
-                .collect::<Vec<_>>()
-        })
-        .into_iter()
-        .flatten()
-        .collect()
+        let (bg, fg) = (
+            Scorer::new(&self.bg, data_term),
+            Scorer::new(&self.fg, data_term),
+        );
+        let (bw, width) = (bbox.width as usize, self.width as usize);
+        let zero = BoxCost {
+            cb: 0.0,
+            cf: 0.0,
+            kb: 0,
+            kf: 0,
+        };
+        let mut costs = vec![zero; bw * bbox.height as usize];
+        for_chunks_mut(&mut costs, |start, out| {
+            let m = out.len();
+            let (mut cb, mut cf) = (vec![0.0f32; m], vec![0.0f32; m]);
+            let (mut kb, mut kf) = (vec![0u8; m], vec![0u8; m]);
+            // Runs along one box row are contiguous in the image.
+            for (a, b) in row_runs(start, start + m, bw, None) {
+                let i = (bbox.y as usize + a / bw) * width + bbox.x as usize + a % bw;
+                let f = &self.features[i..i + (b - a)];
+                let (o, r) = (a - start, b - start);
+                bg.score(f, &mut cb[o..r], &mut kb[o..r]);
+                fg.score(f, &mut cf[o..r], &mut kf[o..r]);
+            }
+            for (j, c) in out.iter_mut().enumerate() {
+                *c = BoxCost {
+                    cb: f64::from(cb[j]),
+                    cf: f64::from(cf[j]),
+                    kb: kb[j],
+                    kf: kf[j],
+                };
+            }
+        });
+        costs
     }
 
     fn finish(self) -> Segmentation {
