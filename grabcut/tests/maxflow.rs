@@ -552,3 +552,93 @@ fn a_terminal_residual_of_i32_min_is_an_overflow_not_a_wrong_flow() {
     g.set_terminal_capacities(b, 0, i32::MAX).unwrap();
     assert!(g.maxflow().is_ok());
 }
+
+/// A random grid big enough to be solved in parts (2-D 4- and 8-connected, and
+/// 3-D), against the general graph (the same edges): the same flow, a cut of
+/// that capacity, every grid edge's residuals within its capacities; then a
+/// reused solve after terminal changes against a fresh general graph.
+#[test]
+fn large_grids_solved_in_parts_equal_the_general_graph() {
+    let mut r = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move |m: i64| {
+        r ^= r << 13;
+        r ^= r >> 7;
+        r ^= r << 17;
+        (r % (m as u64 + 1)) as i64
+    };
+    let cases = [
+        (GridConnectivity::Four, 300u32, 240u32, 1u32),
+        (GridConnectivity::Eight, 260, 270, 1),
+        (GridConnectivity::Six, 42, 40, 44),
+    ];
+    for (conn, w, h, d) in cases {
+        let mut grid = if conn == GridConnectivity::Six {
+            GridGraph::<i64>::new_3d(w, h, d).unwrap()
+        } else {
+            GridGraph::<i64>::new_2d(w, h, conn).unwrap()
+        };
+        let n = (w * h * d) as usize;
+        assert!(n >= 1 << 16, "the case must be large enough to be split");
+        let mut s = Spec {
+            n,
+            terminals: vec![],
+            edges: vec![],
+        };
+        for i in 0..n {
+            // Mostly weak terminals, so the flow has to travel.
+            let (a, b) = ((next(40) - 30).max(0), (next(40) - 30).max(0));
+            s.terminals.push((a, b));
+            grid.set_terminal_capacities(NodeId::new(i as u32), a, b)
+                .unwrap();
+        }
+        let mut edges = vec![];
+        for z in 0..d {
+            for y in 0..h {
+                for x in 0..w {
+                    let dirs = conn.directions().iter().enumerate().step_by(2);
+                    for (dir, &(dx, dy, dz)) in dirs {
+                        let (nx, ny, nz) = (x as i64 + dx, y as i64 + dy, z as i64 + dz);
+                        if nx < 0
+                            || ny < 0
+                            || nz < 0
+                            || nx >= w.into()
+                            || ny >= h.into()
+                            || nz >= d.into()
+                        {
+                            continue;
+                        }
+                        let (c, rc) = (next(12), next(12));
+                        let u = x + w * (y + h * z);
+                        let v = nx as u32 + w * (ny as u32 + h * nz as u32);
+                        grid.set_neighbor_capacities(NodeId::new(u), dir, c, rc)
+                            .unwrap();
+                        s.edges.push((u as usize, v as usize, c, rc));
+                        edges.push((u, dir));
+                    }
+                }
+            }
+        }
+        let f = grid.maxflow().unwrap();
+        let (mut general, _) = build_i64(&s);
+        assert_eq!(f, general.maxflow().unwrap(), "{conn:?}");
+        assert!(f > 0);
+        assert_eq!(cut_capacity(&grid, &s), f, "{conn:?}");
+        for (k, &(u, dir)) in edges.iter().enumerate() {
+            let (ru, rv) = grid.neighbor_residuals(NodeId::new(u), dir).unwrap();
+            let (_, _, c, rc) = s.edges[k];
+            assert!(ru >= 0 && rv >= 0 && ru + rv == c + rc, "{conn:?} edge {k}");
+        }
+        for i in (0..n).step_by(5) {
+            let (a, b) = ((next(40) - 30).max(0), (next(40) - 30).max(0));
+            s.terminals[i] = (a, b);
+            grid.set_terminal_capacities(NodeId::new(i as u32), a, b)
+                .unwrap();
+        }
+        let f2 = grid.maxflow().unwrap();
+        let (mut general, _) = build_i64(&s);
+        assert_eq!(f2, general.maxflow().unwrap(), "{conn:?} reused");
+        assert_eq!(cut_capacity(&grid, &s), f2, "{conn:?} reused");
+        // A fresh solve of the changed grid, in parts again, agrees.
+        assert_eq!(grid.maxflow_fresh().unwrap(), f2);
+    }
+}

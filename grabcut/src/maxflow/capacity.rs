@@ -58,6 +58,8 @@ pub trait Capacity:
     fn flow_add(flow: Self::Flow, c: Self) -> Option<Self::Flow>;
     /// `flow - c`, `None` on overflow.
     fn flow_sub(flow: Self::Flow, c: Self) -> Option<Self::Flow>;
+    /// `a + b` of two flows, `None` on overflow.
+    fn flow_sum(a: Self::Flow, b: Self::Flow) -> Option<Self::Flow>;
     /// Whether the value is usable as a capacity: finite (and, for floats, not NaN).
     fn is_valid(self) -> bool;
     /// The value as f64, for messages and comparisons.
@@ -103,6 +105,10 @@ macro_rules! int_capacity {
             #[inline]
             fn flow_sub(flow: $flow, c: Self) -> Option<$flow> {
                 flow.checked_sub(<$flow>::from(c))
+            }
+            #[inline]
+            fn flow_sum(a: $flow, b: $flow) -> Option<$flow> {
+                a.checked_add(b)
             }
             #[inline]
             fn is_valid(self) -> bool {
@@ -158,6 +164,10 @@ macro_rules! float_capacity {
             #[inline]
             fn flow_sub(flow: f64, c: Self) -> Option<f64> {
                 Some(flow - f64::from(c)).filter(|s| s.is_finite())
+            }
+            #[inline]
+            fn flow_sum(a: f64, b: f64) -> Option<f64> {
+                Some(a + b).filter(|s| s.is_finite())
             }
             #[inline]
             fn is_valid(self) -> bool {

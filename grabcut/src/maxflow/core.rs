@@ -284,6 +284,82 @@ impl<C: Capacity> Core<C> {
         Ok(())
     }
 
+    // ----- solving in parts (grids) -----
+
+    /// A core of its own for nodes `lo..hi` (and their `k` arcs each), as they
+    /// are now: arc `a` of this core is arc `a - lo * k` of the part. Its flow
+    /// starts at zero; the part may be solved alone once its arcs leaving
+    /// `lo..hi` are closed ([`Core::close_arc`]).
+    pub(crate) fn part(&self, lo: usize, hi: usize, k: usize) -> Self {
+        Self {
+            nodes: self.nodes[lo..hi].to_vec(),
+            rcap: self.rcap[lo * k..hi * k].to_vec(),
+            ..Self::new(0, 0)
+        }
+    }
+
+    /// Sets an arc's residual to zero (in a part: an arc to a node it does not own).
+    pub(crate) fn close_arc(&mut self, a: u32) {
+        self.rcap[a as usize] = C::ZERO;
+    }
+
+    /// Leaves node `i` of a part out: no terminal residual, no arc.
+    pub(crate) fn close_node(&mut self, i: u32, k: usize) {
+        self.nodes[i as usize].tr = C::ZERO;
+        let a = i as usize * k;
+        self.rcap[a..a + k].fill(C::ZERO);
+    }
+
+    /// Takes back nodes `from..to` from a solved `part` made at `lo`, their trees
+    /// and their arcs' residuals except where `keep(arc)` (the arcs the part had
+    /// closed: no flow went through them); adds the part's flow.
+    ///
+    /// # Errors
+    /// [`Error::Overflow`] if the total flow does not fit.
+    pub(crate) fn absorb(
+        &mut self,
+        part: &Self,
+        lo: usize,
+        (from, to): (usize, usize),
+        k: usize,
+        keep: impl Fn(u32) -> bool,
+    ) -> Result<()> {
+        let shift = (lo * k) as u32;
+        for i in from..to {
+            let mut n = part.nodes[i - lo];
+            if n.parent < ORPHAN {
+                n.parent += shift; // a real arc: renumbered
+            }
+            n.next = NONE;
+            self.nodes[i] = n;
+        }
+        for a in from * k..to * k {
+            if !keep(a as u32) {
+                self.rcap[a] = part.rcap[a - lo * k];
+            }
+        }
+        self.time = self.time.max(part.time);
+        self.flow = C::flow_sum(self.flow, part.flow).ok_or(Error::Overflow {
+            what: "the flow",
+            ty: std::any::type_name::<C>(),
+        })?;
+        Ok(())
+    }
+
+    /// After the parts are absorbed: the state is a valid flow with valid trees,
+    /// and the next (reusing) solve continues from it once the nodes next to the
+    /// parts' borders are active ([`Core::activate`]).
+    pub(crate) fn set_solved(&mut self) {
+        self.solves = self.solves.max(1);
+    }
+
+    /// Queues node `i` for growth if it is in a tree.
+    pub(crate) fn activate(&mut self, i: u32) {
+        if self.nodes[i as usize].parent != NONE {
+            self.set_active(i);
+        }
+    }
+
     // ----- active queue -----
 
     #[inline]
@@ -377,14 +453,19 @@ impl<C: Capacity> Core<C> {
         Ok(())
     }
 
-    fn fresh_init(&mut self) {
-        self.queue = [(NONE, NONE); 2];
-        self.orphans.clear();
-        self.time = 0;
+    /// Forgets the marks: the next solve grows its trees anew anyway.
+    pub(crate) fn clear_marks(&mut self) {
         for &i in &self.marked {
             self.nodes[i as usize].flags &= !MARKED;
         }
         self.marked.clear();
+    }
+
+    fn fresh_init(&mut self) {
+        self.queue = [(NONE, NONE); 2];
+        self.orphans.clear();
+        self.time = 0;
+        self.clear_marks();
         for i in 0..self.nodes() as u32 {
             let iu = i as usize;
             self.nodes[iu].next = NONE;

@@ -10,6 +10,11 @@
 //! solve), against BK 3.04's 32; the idea is that of Jamriška, Sýkora & Hornung,
 //! "Cache-efficient graph cuts on structured grids" (CVPR 2012), without their
 //! blocked tiling.
+//!
+//! A large grid's first (or fresh) solve is split in two bands of layers solved
+//! in parallel and then joined (`solve_in_parts`): the flow is
+//! exact either way; the split depends on the grid's size only, so the cut does
+//! not depend on the number of threads.
 
 use std::ops::Range;
 
@@ -95,6 +100,17 @@ enum Topo {
     Four(GridTopology<4>),
     Eight(GridTopology<8>),
     Six(GridTopology<6>),
+}
+
+/// Runs `$body` with `$t` bound to the concrete topology of a `&Topo`.
+macro_rules! with_topo_ref {
+    ($topo:expr, $t:ident => $body:expr) => {
+        match $topo {
+            Topo::Four($t) => $body,
+            Topo::Eight($t) => $body,
+            Topo::Six($t) => $body,
+        }
+    };
 }
 
 /// Runs `$body` with `$t` bound to the concrete topology.
@@ -345,6 +361,92 @@ impl<C: Capacity> GridGraph<C> {
     }
 }
 
+/// Grids with fewer nodes are solved whole: splitting them gains nothing.
+const PARTS_MIN_NODES: usize = 1 << 16;
+/// Parts a large grid's fresh solve is split into (by size alone, never by the
+/// thread count, so the cut is the same with any number of threads).
+const PARTS: usize = 2;
+/// Layers a part has at least.
+const PARTS_MIN_LAYERS: usize = 8;
+
+impl<C: Capacity> GridGraph<C> {
+    /// Nodes per layer and layers along the split direction (y in 2-D, z in
+    /// 3-D: the outermost index, so a range of layers is a range of nodes), if
+    /// the grid is worth solving in parts.
+    fn split_layers(&self) -> Option<(usize, usize)> {
+        let [pw, ph, pd] = self.padded.map(|v| v as usize);
+        let (layer, layers) = if self.connectivity == GridConnectivity::Six {
+            (pw * ph, pd)
+        } else {
+            (pw, ph)
+        };
+        (layer * layers >= PARTS_MIN_NODES && layers >= PARTS * PARTS_MIN_LAYERS)
+            .then_some((layer, layers))
+    }
+
+    /// A fresh solve in parts, after Liu & Sun ("Parallel graph-cuts by adaptive
+    /// bottom-up merging", CVPR 2010): the grid is cut into bands of layers;
+    /// each band, with the arcs leaving it closed, is solved on its own (in
+    /// parallel); the bands' flows and trees, put back together, are a valid
+    /// flow with valid search trees of the whole grid, from which BK continues
+    /// once the nodes beside the cuts are active (the same continuation as a
+    /// reused solve). The result is an exact maximum flow; only the work is
+    /// split. Memory: the bands hold a copy of the nodes and arcs while they
+    /// are solved.
+    fn solve_in_parts(&mut self) -> Result<C::Flow> {
+        let (layer, layers) = self.split_layers().expect("checked by the caller");
+        let k = self.connectivity.directions().len();
+        let cuts: Vec<usize> = (0..=PARTS).map(|j| j * layers / PARTS).collect();
+        // Per band: the nodes it owns, `from..to`, and the nodes it copies,
+        // `lo..hi`: one more layer on each inner side, closed, so that every arc
+        // of an owned node points inside the copy.
+        let bands: Vec<(usize, usize, usize, usize)> = (0..PARTS)
+            .map(|j| {
+                let (from, to) = (cuts[j] * layer, cuts[j + 1] * layer);
+                let lo = if j > 0 { from - layer } else { from };
+                let hi = if j + 1 < PARTS { to + layer } else { to };
+                (lo, hi, from, to)
+            })
+            .collect();
+        self.core.clear_marks();
+        let (core, topo) = (&self.core, &self.topo);
+        let parts = crate::parallel::map_each(&bands, |&(lo, hi, from, to)| {
+            let mut part = core.part(lo, hi, k);
+            let local = |i: usize| (i - lo) as u32;
+            for i in (lo..from).chain(to..hi) {
+                part.close_node(local(i), k);
+            }
+            let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
+            let edges =
+                (from..(from + layer).min(to)).chain(to.saturating_sub(layer).max(from)..to);
+            for i in edges {
+                for a in (i * k) as u32..((i + 1) * k) as u32 {
+                    if outside(with_topo_ref!(topo, t => t.head(a))) {
+                        part.close_arc(a - (lo * k) as u32);
+                    }
+                }
+            }
+            with_topo_ref!(topo, t => part.solve(t, false)).map(|_| part)
+        });
+        for (part, &(lo, _, from, to)) in parts.into_iter().zip(&bands) {
+            let topo = &self.topo;
+            let keep = |a: u32| {
+                let h = with_topo_ref!(topo, t => t.head(a)) as usize;
+                h < from || h >= to
+            };
+            self.core.absorb(&part?, lo, (from, to), k, keep)?;
+        }
+        self.core.set_solved();
+        for &c in &cuts[1..PARTS] {
+            for i in (c - 1) * layer..(c + 1) * layer {
+                self.core.activate(i as u32);
+            }
+        }
+        let core = &mut self.core;
+        with_topo!(self, t => core.solve(t, true))
+    }
+}
+
 impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
     fn node_count(&self) -> usize {
         self.dims.iter().map(|&d| d as usize).product()
@@ -365,11 +467,17 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
     }
 
     fn maxflow(&mut self) -> Result<C::Flow> {
+        if self.core.solves == 0 && self.split_layers().is_some() {
+            return self.solve_in_parts();
+        }
         let core = &mut self.core;
         with_topo!(self, t => core.solve(t, true))
     }
 
     fn maxflow_fresh(&mut self) -> Result<C::Flow> {
+        if self.split_layers().is_some() {
+            return self.solve_in_parts();
+        }
         let core = &mut self.core;
         with_topo!(self, t => core.solve(t, false))
     }
