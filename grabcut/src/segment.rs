@@ -909,8 +909,12 @@ impl State {
             x >= i64::from(x0) && x <= i64::from(x1) && y >= i64::from(y0) && y <= i64::from(y1)
         };
         let steps = forward_steps(p.neighbourhood);
-        for y in 0..i64::from(h) {
-            for x in 0..i64::from(w) {
+        // Forward steps reach one row down and one column either side: these
+        // rows and columns hold every pair with a pixel in the box.
+        let rows = (i64::from(y0) - 1).max(0)..=i64::from(y1);
+        let cols = (i64::from(x0) - 1).max(0)..=(i64::from(x1) + 1).min(i64::from(w) - 1);
+        for y in rows {
+            for x in cols.clone() {
                 let i = (y * i64::from(w) + x) as usize;
                 for (s, &(dx, dy, _)) in steps.iter().enumerate() {
                     let (nx, ny) = (x + dx, y + dy);
@@ -998,38 +1002,44 @@ impl State {
             }
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
-            for (q, &BoxCost { cb, cf, .. }) in costs.iter().enumerate() {
-                let i = box_index(q, width);
-                let (fs, ft) = self.folded[q];
-                let (src, snk) = match self.labels[i] {
-                    Label::Background => (0.0, self.lambda),
-                    Label::Foreground => (self.lambda, 0.0),
-                    _ => {
-                        let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
-                        let m = cb.min(cf);
-                        // Source side = foreground: cutting source -> p (p in the
-                        // background) costs D_bg, p -> sink costs D_fg.
-                        if m.is_finite() {
-                            (cb - m, cf - m)
-                        } else {
-                            (0.0, 0.0)
-                        }
-                    }
-                };
-                graph.set_terminal_capacities(
-                    NodeId::new(q as u32),
-                    ((src + ft) * CAPACITY_SCALE).round() as i32,
-                    ((snk + fs) * CAPACITY_SCALE).round() as i32,
-                )?;
-            }
+            let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
+            let tlinks = map_chunks(costs.len(), |a, b| {
+                (a..b)
+                    .map(|q| {
+                        let BoxCost { cb, cf, .. } = costs[q];
+                        let i = box_index(q, width);
+                        let (fs, ft) = folded[q];
+                        let (src, snk) = match labels[i] {
+                            Label::Background => (0.0, lambda),
+                            Label::Foreground => (lambda, 0.0),
+                            _ => {
+                                let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                                let m = cb.min(cf);
+                                // Source side = foreground: cutting source -> p (p
+                                // in the background) costs D_bg, p -> sink D_fg.
+                                if m.is_finite() {
+                                    (cb - m, cf - m)
+                                } else {
+                                    (0.0, 0.0)
+                                }
+                            }
+                        };
+                        (
+                            ((src + ft) * CAPACITY_SCALE).round() as i32,
+                            ((snk + fs) * CAPACITY_SCALE).round() as i32,
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            });
+            graph.set_all_terminal_capacities(&tlinks.concat())?;
             graph.maxflow()?;
             let before = self.labels.clone();
-            for q in 0..costs.len() {
+            for (q, side) in graph.segments().enumerate() {
                 let i = box_index(q, width);
                 if self.labels[i].is_free() {
-                    self.labels[i] = match graph.segment(NodeId::new(q as u32)) {
-                        Some(Segment::Sink) => Label::ProbablyBackground,
-                        _ => Label::ProbablyForeground,
+                    self.labels[i] = match side {
+                        Segment::Sink => Label::ProbablyBackground,
+                        Segment::Source => Label::ProbablyForeground,
                     };
                 }
             }

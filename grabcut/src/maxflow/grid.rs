@@ -311,6 +311,52 @@ impl<C: Capacity> GridGraph<C> {
         Ok(())
     }
 
+    /// The padded index of every node, in node order (no division per node).
+    fn padded_indices(&self) -> impl Iterator<Item = u32> + '_ {
+        let [w, h, d] = self.dims;
+        (0..d).flat_map(move |z| {
+            (0..h).flat_map(move |y| {
+                let row = self.padded_index(0, y, z);
+                row..row + w
+            })
+        })
+    }
+
+    /// Sets the terminal capacities of every node, in node order: `caps` holds
+    /// one `(source, sink)` per node. The same as calling
+    /// [`MaxFlow::set_terminal_capacities`] node by node, without its per-node
+    /// index arithmetic (a GrabCut iteration sets them all).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `caps` is not one pair per node; as
+    /// [`MaxFlow::set_terminal_capacities`] otherwise (nodes before the failing
+    /// one keep their new capacities).
+    pub fn set_all_terminal_capacities(&mut self, caps: &[(C, C)]) -> Result<()> {
+        if caps.len() != self.node_count() {
+            return Err(Error::InvalidParameter {
+                name: "terminal capacities (one pair per node)",
+                value: caps.len() as f64,
+            });
+        }
+        let padded: Vec<u32> = self.padded_indices().collect();
+        for (&p, &(source, sink)) in padded.iter().zip(caps) {
+            self.core
+                .set_terminals(p, &mut self.terminals[p as usize], source, sink)?;
+        }
+        Ok(())
+    }
+
+    /// The side of every node, in node order.
+    pub fn segments(&self) -> impl Iterator<Item = Segment> + '_ {
+        self.padded_indices().map(|p| {
+            if self.core.in_sink(p) {
+                Segment::Sink
+            } else {
+                Segment::Source
+            }
+        })
+    }
+
     /// The residual capacities `(towards, back)` of the edge from `node` in
     /// direction `dir`.
     ///
