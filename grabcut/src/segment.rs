@@ -611,6 +611,124 @@ fn row_runs(
     })
 }
 
+/// `b` grown by one pixel on every side, within the image.
+fn grown_by_one(b: Rect, width: u32, height: u32) -> Rect {
+    let (x0, y0) = (b.x.saturating_sub(1), b.y.saturating_sub(1));
+    let x1 = (b.x + b.width + 1).min(width);
+    let y1 = (b.y + b.height + 1).min(height);
+    Rect::new(x0, y0, x1 - x0, y1 - y0)
+}
+
+/// The boundary weights of Eq. 4, `gamma / dist * exp(-beta ||z_m - z_n||^2)`,
+/// with beta from the whole image (Eq. 5). Only the pairs starting in `region`
+/// (the free box grown by a pixel, which holds every pair with a pixel in the
+/// box) are computed up front, in parallel: the graph and every iteration's
+/// energy use them. Any other pair's weight is computed when asked: the energy
+/// needs it only where the two fixed labels differ.
+struct Weights {
+    beta: f64,
+    gamma: f64,
+    depth_pairs: bool,
+    steps: &'static [(i64, i64, f64)],
+    width: usize,
+    height: usize,
+    region: Rect,
+    /// Per pixel of `region` (row-major) and forward step; 0 past the border.
+    stored: Vec<[f64; 4]>,
+}
+
+impl Weights {
+    fn new(
+        features: &[Feature],
+        width: u32,
+        height: u32,
+        p: &GrabCutParams,
+        use_depth: bool,
+        region: Option<Rect>,
+    ) -> Self {
+        let steps = forward_steps(p.neighbourhood);
+        let depth_pairs = use_depth && p.depth_in_boundary;
+        let (w, h) = (width as usize, height as usize);
+        // Eq. 5: the mean squared difference over every forward pair, summed
+        // chunk by chunk in order.
+        let parts = map_chunks(w * h, |a, b| {
+            let (mut sum, mut count) = (0.0f64, 0u64);
+            for i in a..b {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                for &(dx, dy, _) in steps {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx >= 0 && (nx as usize) < w && (ny as usize) < h {
+                        let j = ny as usize * w + nx as usize;
+                        sum += pair_dist2(&features[i], &features[j], depth_pairs);
+                        count += 1;
+                    }
+                }
+            }
+            (sum, count)
+        });
+        let (sum, count) = parts
+            .into_iter()
+            .fold((0.0, 0u64), |(s, c), (ps, pc)| (s + ps, c + pc));
+        let beta = if sum > f64::EPSILON && count > 0 {
+            1.0 / (2.0 * sum / count as f64)
+        } else {
+            0.0
+        };
+        let mut weights = Self {
+            beta,
+            gamma: p.gamma,
+            depth_pairs,
+            steps,
+            width: w,
+            height: h,
+            region: region.unwrap_or(Rect::new(0, 0, 0, 0)),
+            stored: Vec::new(),
+        };
+        let r = weights.region;
+        let mut stored = vec![[0.0; 4]; r.width as usize * r.height as usize];
+        for_chunks_mut(&mut stored, |start, out| {
+            for (o, q) in out.iter_mut().zip(start..) {
+                let (x, y) = (
+                    r.x as usize + q % r.width as usize,
+                    r.y as usize + q / r.width as usize,
+                );
+                for (s, v) in o.iter_mut().enumerate().take(steps.len()) {
+                    *v = weights.compute(features, y * w + x, s);
+                }
+            }
+        });
+        weights.stored = stored;
+        weights
+    }
+
+    /// The weight of the pair (pixel `i`, its neighbour along forward step `s`);
+    /// 0 if the neighbour is outside the image.
+    fn compute(&self, features: &[Feature], i: usize, s: usize) -> f64 {
+        let (dx, dy, inv_dist) = self.steps[s];
+        let (x, y) = ((i % self.width) as i64, (i / self.width) as i64);
+        let (nx, ny) = (x + dx, y + dy);
+        if nx < 0 || nx as usize >= self.width || ny as usize >= self.height {
+            return 0.0;
+        }
+        let j = ny as usize * self.width + nx as usize;
+        let d = pair_dist2(&features[i], &features[j], self.depth_pairs);
+        self.gamma * inv_dist * (-self.beta * d).exp()
+    }
+
+    /// The weight of the pair (pixel `i`, its neighbour along forward step `s`).
+    #[inline]
+    fn of(&self, features: &[Feature], i: usize, s: usize) -> f64 {
+        let r = &self.region;
+        let (x, y) = (i % self.width, i / self.width);
+        let (rx, ry) = (x.wrapping_sub(r.x as usize), y.wrapping_sub(r.y as usize));
+        if rx < r.width as usize && ry < r.height as usize {
+            self.stored[ry * r.width as usize + rx][s]
+        } else {
+            self.compute(features, i, s)
+        }
+    }
+}
+
 /// Region costs of both labels, and their best components, for a box pixel.
 #[derive(Debug, Clone, Copy)]
 struct BoxCost {
@@ -628,9 +746,8 @@ struct State {
     labels: Vec<Label>,
     /// Component of every pixel in its side's mixture.
     comp: Vec<u8>,
-    /// Boundary weights per pixel and forward step (0 past the border and for
-    /// unused steps).
-    weights: Vec<[f64; 4]>,
+    /// Boundary weights.
+    weights: Weights,
     /// The box of free pixels (graph nodes); `None` when nothing is free.
     bbox: Option<Rect>,
     /// Folded t-link parts (source, sink) per box pixel, from hard neighbours
@@ -680,53 +797,8 @@ impl State {
             // Four times the scene's depth variance: "could be anywhere".
             (mean, (4.0 * (ss / c - mean * mean)).max(1.0))
         });
-        // Boundary weights (Eq. 4) with beta from the whole image (Eq. 5): first
-        // the squared differences of every forward pair (NaN past the border),
-        // summed chunk by chunk in order, then the weights in place.
-        let steps = forward_steps(p.neighbourhood);
-        let depth_pairs = use_depth && p.depth_in_boundary;
-        let (wu, hu) = (width as usize, height as usize);
-        let mut weights = vec![[f64::NAN; 4]; n];
-        let parts = crate::parallel::map_chunks_mut(&mut weights, |start, out| {
-            let (mut sum, mut count) = (0.0f64, 0u64);
-            for (o, i) in out.iter_mut().zip(start..) {
-                let (x, y) = ((i % wu) as i64, (i / wu) as i64);
-                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx < 0 || nx >= wu as i64 || ny >= hu as i64 {
-                        continue;
-                    }
-                    let j = ny as usize * wu + nx as usize;
-                    let d = pair_dist2(&features[i], &features[j], depth_pairs);
-                    o[s] = d;
-                    sum += d;
-                    count += 1;
-                }
-            }
-            (sum, count)
-        });
-        let (sum, count) = parts
-            .into_iter()
-            .fold((0.0, 0), |(s, c), (ps, pc)| (s + ps, c + pc));
-        let beta = if sum > f64::EPSILON && count > 0 {
-            1.0 / (2.0 * sum / count as f64)
-        } else {
-            0.0
-        };
-        for_chunks_mut(&mut weights, |_, out| {
-            for o in out {
-                for (wt, &(_, _, inv_dist)) in o.iter_mut().zip(steps) {
-                    *wt = if wt.is_nan() {
-                        0.0
-                    } else {
-                        p.gamma * inv_dist * (-beta * *wt).exp()
-                    };
-                }
-                for wt in &mut o[steps.len()..] {
-                    *wt = 0.0;
-                }
-            }
-        });
+        let region = free_bbox(&labels, width, height).map(|b| grown_by_one(b, width, height));
+        let weights = Weights::new(&features, width, height, p, use_depth, region);
         let comp = vec![0u8; n];
         let mut state = Self {
             boundary_const: 0.0,
@@ -875,7 +947,7 @@ impl State {
                         }
                         let j = (ny * w + nx) as usize;
                         if fi != self.labels[j].is_foreground() {
-                            e += self.weights[i][s];
+                            e += self.weights.of(&self.features, i, s);
                         }
                     }
                 }
@@ -922,7 +994,7 @@ impl State {
                         continue;
                     }
                     let j = (ny * i64::from(w) + nx) as usize;
-                    let wt = self.weights[i][s];
+                    let wt = self.weights.of(&self.features, i, s);
                     match (inside(x, y), inside(nx, ny)) {
                         (true, true) => {
                             let node = NodeId::new(
