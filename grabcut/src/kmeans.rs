@@ -5,7 +5,7 @@
 //! centres' depth means, so colour-only pixels still cluster by colour.
 
 use crate::feature::{Feature, dist2, has_depth};
-use crate::parallel::{for_chunks_mut, map_chunks};
+use crate::parallel::{for_chunks_mut, map_chunks_mut};
 use crate::rng::SplitMix64;
 use crate::simd::{mask, select, select_u32};
 
@@ -87,17 +87,19 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
         centres.push(c);
     }
     let mut labels = vec![0u8; n];
+    // Assignment, and each chunk's sums for the update while it is in cache.
     let assign = |labels: &mut [u8], centres: &[Feature]| {
-        for_chunks_mut(labels, |start, out| {
+        map_chunks_mut(labels, |start, out| {
             let points = &points[start..start + out.len()];
             for (l, p) in out.chunks_mut(BATCH).zip(points.chunks(BATCH)) {
                 nearest_centres(p, centres, l);
             }
-        });
+            ClusterSums::of(points, out, centres.len())
+        })
     };
     for _ in 0..params.max_iterations.max(1) {
-        assign(&mut labels, &centres);
-        let moved = update_centres(points, &labels, &mut centres);
+        let sums = assign(&mut labels, &centres);
+        let moved = update_centres(sums, &mut centres);
         if moved <= params.tolerance {
             break;
         }
@@ -159,40 +161,56 @@ fn nearest_centres(points: &[Feature], centres: &[Feature], out: &mut [u8]) {
     }
 }
 
-/// Moves each centre to the mean of its points (depth mean over points with a
-/// depth); returns the largest move. Empty clusters keep their centre.
-fn update_centres(points: &[Feature], labels: &[u8], centres: &mut [Feature]) -> f64 {
-    let k = centres.len();
-    // Partial sums per chunk, added in chunk order: the same with any thread count.
-    let parts = map_chunks(points.len(), |a, b| {
-        let mut sum = vec![[0.0f64; 4]; k];
-        let mut n = vec![0usize; k];
-        let mut nd = vec![0usize; k];
-        for (p, &l) in points[a..b].iter().zip(&labels[a..b]) {
+/// Per-cluster sums of one chunk of points: colour sums and counts, depth sums
+/// and counts over the points that have a depth.
+struct ClusterSums {
+    sum: Vec<[f64; 4]>,
+    n: Vec<usize>,
+    nd: Vec<usize>,
+}
+
+impl ClusterSums {
+    fn of(points: &[Feature], labels: &[u8], k: usize) -> Self {
+        let mut s = Self {
+            sum: vec![[0.0; 4]; k],
+            n: vec![0; k],
+            nd: vec![0; k],
+        };
+        for (p, &l) in points.iter().zip(labels) {
             let j = l as usize;
             for c in 0..3 {
-                sum[j][c] += f64::from(p[c]);
+                s.sum[j][c] += f64::from(p[c]);
             }
-            n[j] += 1;
+            s.n[j] += 1;
             if has_depth(p) {
-                sum[j][3] += f64::from(p[3]);
-                nd[j] += 1;
+                s.sum[j][3] += f64::from(p[3]);
+                s.nd[j] += 1;
             }
         }
-        (sum, n, nd)
-    });
-    let mut sum = vec![[0.0f64; 4]; k];
-    let mut n = vec![0usize; k];
-    let mut nd = vec![0usize; k];
-    for (ps, pn, pnd) in parts {
+        s
+    }
+}
+
+/// Moves each centre to the mean of its points (depth mean over points with a
+/// depth), from the chunks' sums added in chunk order (the same with any thread
+/// count); returns the largest move. Empty clusters keep their centre.
+fn update_centres(parts: Vec<ClusterSums>, centres: &mut [Feature]) -> f64 {
+    let k = centres.len();
+    let mut total = ClusterSums {
+        sum: vec![[0.0; 4]; k],
+        n: vec![0; k],
+        nd: vec![0; k],
+    };
+    for p in parts {
         for j in 0..k {
             for c in 0..4 {
-                sum[j][c] += ps[j][c];
+                total.sum[j][c] += p.sum[j][c];
             }
-            n[j] += pn[j];
-            nd[j] += pnd[j];
+            total.n[j] += p.n[j];
+            total.nd[j] += p.nd[j];
         }
     }
+    let (sum, n, nd) = (total.sum, total.n, total.nd);
     let mut moved = 0.0f64;
     for j in 0..k {
         if n[j] == 0 {
