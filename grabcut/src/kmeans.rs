@@ -178,8 +178,8 @@ impl ClusterSums {
         };
         for (p, &l) in points.iter().zip(labels) {
             let j = l as usize;
-            for c in 0..3 {
-                s.sum[j][c] += f64::from(p[c]);
+            for (acc, &v) in s.sum[j][..3].iter_mut().zip(&p[..3]) {
+                *acc += f64::from(v);
             }
             s.n[j] += 1;
             if has_depth(p) {
