@@ -1,16 +1,21 @@
 //! Restarts and iterations of the numeric IK on random reachable targets of an
 //! arm.json arm: `cargo run --release -p boxgrasp-kinematics --features serde
-//! --example ik_stats -- ARMS.json NAME [N]`.
+//! --example ik_stats -- ARMS.json NAME [N] [TABLE]` (TABLE: warm-start
+//! table size, 0 = none).
 
-use kinematics::{Arm, IkOptions};
+use kinematics::{Arm, IkOptions, IkSolver};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let (path, name) = (args.get(1).ok_or("ARMS.json")?, args.get(2).ok_or("NAME")?);
     let n: usize = args.get(3).map_or(Ok(300), |s| s.parse())?;
+    let table: usize = args.get(4).map_or(Ok(0), |s| s.parse())?;
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path)?)?;
     let arm = Arm::from_json(&v[name.as_str()])?;
     let c = &arm.chain;
+    let solver = (table > 0)
+        .then(|| IkSolver::new(c.clone(), arm.mode, table, 0))
+        .transpose()?;
     let mut state = 12345u64;
     let mut rnd = move || {
         state ^= state << 13;
@@ -33,7 +38,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|j| j.limits.0 + (j.limits.1 - j.limits.0) * rnd())
             .collect();
         let t = c.fk(&q)?;
-        match c.ik(&t, &s, arm.mode, &opts) {
+        let result = match &solver {
+            Some(solver) => solver.solve(&t, &s, &opts),
+            None => c.ik(&t, &s, arm.mode, &opts),
+        };
+        match result {
             Ok(sol) => {
                 restarts.push(sol.restarts);
                 iters.push(sol.iterations);

@@ -106,27 +106,6 @@ impl Frame {
         )
     }
 
-    /// `Rz(theta) Tz(d) Tx(a) Rx(alpha)`.
-    #[inline]
-    fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Self {
-        let (st, ct) = theta.sin_cos();
-        let (sa, ca) = alpha.sin_cos();
-        Self {
-            r: Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca),
-            p: Vector3::new(a * ct, a * st, d),
-        }
-    }
-
-    /// `Rx(alpha) Tx(a)`.
-    #[inline]
-    fn rx_tx(alpha: f64, a: f64) -> Self {
-        let (sa, ca) = alpha.sin_cos();
-        Self {
-            r: Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca),
-            p: Vector3::new(a, 0.0, 0.0),
-        }
-    }
-
     /// Rotation by `angle` about unit `axis` (Rodrigues).
     #[inline]
     fn rotation(axis: &Vector3<f64>, angle: f64) -> Self {
@@ -150,11 +129,50 @@ impl Frame {
     }
 }
 
+/// A fixed transform of a link, in the form cheapest to apply.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Fixed {
+    /// The identity.
+    None,
+    /// `Rx(alpha) Tx(a)` (both DH forms), as `(cos alpha, sin alpha, a)`: 12
+    /// multiplications to apply instead of a general product's 36.
+    RxTx(f64, f64, f64),
+    /// Any other.
+    General(Frame),
+}
+
+impl Fixed {
+    fn rx_tx(alpha: f64, a: f64) -> Self {
+        if alpha == 0.0 && a == 0.0 {
+            return Self::None;
+        }
+        let (sa, ca) = alpha.sin_cos();
+        Self::RxTx(ca, sa, a)
+    }
+
+    /// `t = t * self`.
+    #[inline]
+    fn apply(&self, t: &mut Frame) {
+        match *self {
+            Self::None => {}
+            Self::RxTx(ca, sa, a) => {
+                let c0: Vector3<f64> = t.r.column(0).into();
+                let c1: Vector3<f64> = t.r.column(1).into();
+                let c2: Vector3<f64> = t.r.column(2).into();
+                t.p += c0 * a;
+                t.r.set_column(1, &(c1 * ca + c2 * sa));
+                t.r.set_column(2, &(c2 * ca - c1 * sa));
+            }
+            Self::General(f) => *t = t.mul(&f),
+        }
+    }
+}
+
 /// A joint prepared for evaluation: `pre * motion(q) * post`, with the fixed
 /// parts (and their sines and cosines) computed once.
 #[derive(Debug, Clone, PartialEq)]
 struct Link {
-    pre: Option<Frame>,
+    pre: Fixed,
     /// Motion axis in the joint frame (`None`: the local z axis, the DH case).
     axis: Option<Vector3<f64>>,
     /// Constant added to the joint value (revolute), or the fixed angle
@@ -162,7 +180,7 @@ struct Link {
     offset: f64,
     /// Fixed translation along the motion axis before the motion (DH `d`).
     d: f64,
-    post: Option<Frame>,
+    post: Fixed,
     kind: JointKind,
 }
 
@@ -176,11 +194,11 @@ impl Link {
                 alpha,
                 offset,
             } => Self {
-                pre: None,
+                pre: Fixed::None,
                 axis: None,
                 offset: *offset,
                 d: *d,
-                post: keep(Frame::dh(0.0, 0.0, *a, *alpha)),
+                post: Fixed::rx_tx(*alpha, *a),
                 kind: j.kind,
             },
             Geometry::ModifiedDh {
@@ -189,19 +207,19 @@ impl Link {
                 alpha,
                 offset,
             } => Self {
-                pre: keep(Frame::rx_tx(*alpha, *a)),
+                pre: Fixed::rx_tx(*alpha, *a),
                 axis: None,
                 offset: *offset,
                 d: *d,
-                post: None,
+                post: Fixed::None,
                 kind: j.kind,
             },
             Geometry::Axis { origin, axis } => Self {
-                pre: keep(Frame::from_isometry(origin)),
+                pre: keep(Frame::from_isometry(origin)).map_or(Fixed::None, Fixed::General),
                 axis: Some(*axis),
                 offset: 0.0,
                 d: 0.0,
-                post: None,
+                post: Fixed::None,
                 kind: j.kind,
             },
         }
@@ -416,18 +434,14 @@ impl SerialChain {
     ) -> Frame {
         let mut t = self.base;
         for (i, (l, &qi)) in self.links.iter().zip(q).enumerate() {
-            if let Some(pre) = &l.pre {
-                t = t.mul(pre);
-            }
+            l.pre.apply(&mut t);
             let axis = match l.axis {
                 None => t.r.column(2).into(),
                 Some(a) => t.r * a,
             };
             visit(i, axis, t.p, l.kind);
             l.apply_motion(&mut t, qi);
-            if let Some(post) = &l.post {
-                t = t.mul(post);
-            }
+            l.post.apply(&mut t);
             link_done(i, &t);
         }
         t.mul(&self.tool)
@@ -465,11 +479,13 @@ impl SerialChain {
     /// Jacobian at the tool point, in the base frame; returns the tool frame.
     #[inline]
     pub(crate) fn jacobian_frame(&self, q: &[f64], j: &mut [[f64; 6]; MAX_JOINTS]) -> Frame {
-        let mut axes = [(Vector3::zeros(), Vector3::zeros(), JointKind::Revolute); MAX_JOINTS];
-        let tool = self.walk(q, |i, z, o, k| axes[i] = (z, o, k));
-        for (i, col) in j.iter_mut().enumerate().take(self.dof()) {
-            let (z, o, k) = axes[i];
-            let (lin, ang) = match k {
+        // Each column holds the joint's axis and origin during the walk (the
+        // tool point is known only at its end), then its velocities.
+        let tool = self.walk(q, |i, z, o, _| j[i] = [z.x, z.y, z.z, o.x, o.y, o.z]);
+        for (col, joint) in j.iter_mut().zip(&self.joints) {
+            let z = Vector3::new(col[0], col[1], col[2]);
+            let o = Vector3::new(col[3], col[4], col[5]);
+            let (lin, ang) = match joint.kind {
                 JointKind::Revolute => (z.cross(&(tool.p - o)), z),
                 JointKind::Prismatic => (z, Vector3::zeros()),
             };

@@ -32,7 +32,7 @@ pub enum ToolAxis {
 }
 
 impl ToolAxis {
-    fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         match self {
             Self::X => 0,
             Self::Y => 1,
@@ -179,6 +179,9 @@ fn task_error(
 #[inline]
 #[allow(clippy::needless_range_loop)] // triangular index loops read best as such
 fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
+    // Reciprocals of the factor's diagonal: one division per row instead of one
+    // per entry (divisions dominated this solve).
+    let mut inv = [0.0; 6];
     for i in 0..m {
         for j in 0..=i {
             let mut s = a[i][j];
@@ -190,8 +193,9 @@ fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
                     return false;
                 }
                 a[i][i] = s.sqrt();
+                inv[i] = 1.0 / a[i][i];
             } else {
-                a[i][j] = s / a[j][j];
+                a[i][j] = s * inv[j];
             }
         }
     }
@@ -200,14 +204,14 @@ fn solve_spd(a: &mut [[f64; 6]; 6], b: &mut [f64; 6], m: usize) -> bool {
         for k in 0..i {
             s -= a[i][k] * b[k];
         }
-        b[i] = s / a[i][i];
+        b[i] = s * inv[i];
     }
     for i in (0..m).rev() {
         let mut s = b[i];
         for k in i + 1..m {
             s -= a[k][i] * b[k];
         }
-        b[i] = s / a[i][i];
+        b[i] = s * inv[i];
     }
     true
 }
@@ -223,7 +227,21 @@ const STALL_FLOOR: f64 = 1e-4;
 /// Damping past which an attempt is given up as stuck (a restart is cheaper).
 const MAX_DAMPING: f64 = 1e3;
 
-struct Attempt {
+/// Where an attempt starts: a configuration, with its tool frame and Jacobian
+/// columns when they are known already (a table entry).
+#[derive(Clone, Copy)]
+pub(crate) struct Start<'a> {
+    pub(crate) q: &'a [f64],
+    pub(crate) known: Option<(&'a Frame, &'a [[f64; 6]])>,
+}
+
+impl<'a> Start<'a> {
+    pub(crate) fn at(q: &'a [f64]) -> Self {
+        Self { q, known: None }
+    }
+}
+
+pub(crate) struct Attempt {
     q: [f64; MAX_JOINTS],
     iterations: usize,
     pos: f64,
@@ -239,13 +257,29 @@ impl SerialChain {
         }
     }
 
-    fn attempt(&self, target: &Frame, mode: IkMode, start: &[f64], opt: &IkOptions) -> Attempt {
+    pub(crate) fn attempt(
+        &self,
+        target: &Frame,
+        mode: IkMode,
+        start: Start<'_>,
+        opt: &IkOptions,
+    ) -> Attempt {
         let n = self.dof();
         let mut q = [0.0; MAX_JOINTS];
-        q[..n].copy_from_slice(start);
+        q[..n].copy_from_slice(start.q);
         self.clamp(&mut q[..n]);
-        let mut jac = [[0.0; 6]; MAX_JOINTS];
-        let frame = self.jacobian_frame(&q[..n], &mut jac);
+        // The current Jacobian and a trial's: two buffers, swapped on acceptance.
+        let mut jacs = [[[0.0; 6]; MAX_JOINTS]; 2];
+        let mut cur = 0;
+        let frame = match start.known {
+            Some((frame, jac)) if q[..n] == *start.q => {
+                jacs[cur][..n].copy_from_slice(jac);
+                *frame
+            }
+            _ => self.jacobian_frame(&q[..n], &mut jacs[cur]),
+        };
+        // Task-space rows of the Jacobian, columns 0..n used.
+        let mut rows = [[0.0; MAX_JOINTS]; 6];
         let (mut e, mut m, mut pos, mut ori, mut basis) = task_error(&frame, target, mode);
         let mut cost: f64 = e[..m].iter().map(|v| v * v).sum();
         let mut lambda = 1e-3;
@@ -277,9 +311,8 @@ impl SerialChain {
                 };
             }
             // Task-space rows of the Jacobian for this mode.
-            let mut rows = [[0.0; MAX_JOINTS]; 6];
             for c in 0..n {
-                let col = &jac[c];
+                let col = &jacs[cur][c];
                 rows[0][c] = col[0];
                 rows[1][c] = col[1];
                 rows[2][c] = col[2];
@@ -348,15 +381,14 @@ impl SerialChain {
                 self.clamp(&mut trial[..n]);
                 // The trial's Jacobian comes with its FK at little extra cost, and
                 // is the next step's if the trial is accepted.
-                let mut jac_trial = [[0.0; 6]; MAX_JOINTS];
-                let f = self.jacobian_frame(&trial[..n], &mut jac_trial);
+                let f = self.jacobian_frame(&trial[..n], &mut jacs[1 - cur]);
                 let t2 = task_error(&f, target, mode);
                 let c2: f64 = t2.0[..t2.1].iter().map(|v| v * v).sum();
                 if c2 < cost {
                     q = trial;
                     lambda = (lambda * 0.3).max(1e-12);
                     accepted = true;
-                    jac = jac_trial;
+                    cur = 1 - cur;
                     (e, m, pos, ori, basis) = t2;
                     cost = c2;
                     break;
@@ -409,33 +441,33 @@ impl SerialChain {
         options: &IkOptions,
     ) -> Result<IkSolution> {
         self.check(seed)?;
-        let t = Frame::from_isometry(target);
-        if t.p.iter().chain(t.r.iter()).any(|v| !v.is_finite()) {
-            return Err(Error::NotFinite {
-                what: "the target pose",
-            });
-        }
+        let t = checked_target(target)?;
+        self.search(&t, mode, options, std::iter::once(Start::at(seed)))
+    }
+
+    /// Attempts from each of `starts` in turn, then from `options.restarts`
+    /// random configurations; the first attempt that meets the tolerances wins.
+    pub(crate) fn search<'a>(
+        &self,
+        t: &Frame,
+        mode: IkMode,
+        options: &IkOptions,
+        starts: impl Iterator<Item = Start<'a>>,
+    ) -> Result<IkSolution> {
         let n = self.dof();
         let mut rng = crate::rng::SplitMix64::new(options.seed);
         let mut best: Option<Attempt> = None;
         let mut start = [0.0; MAX_JOINTS];
-        start[..n].copy_from_slice(seed);
-        for r in 0..=options.restarts {
-            if r > 0 {
-                for (s, j) in start.iter_mut().zip(self.joints()) {
-                    let (lo, hi) = (
-                        j.limits.0.max(-std::f64::consts::PI * 2.0),
-                        j.limits.1.min(std::f64::consts::PI * 2.0),
-                    );
-                    *s = lo + (hi - lo) * rng.next_f64();
-                }
-            }
-            let a = self.attempt(&t, mode, &start[..n], options);
+        let mut given = starts.peekable();
+        let first = given.peek().is_some();
+        let mut tried = 0;
+        let mut attempt = |start: Start<'_>, tried: usize| -> Option<IkSolution> {
+            let a = self.attempt(t, mode, start, options);
             if a.converged {
-                return Ok(IkSolution {
+                return Some(IkSolution {
                     q: a.q[..n].to_vec(),
                     iterations: a.iterations,
-                    restarts: r,
+                    restarts: tried,
                     position_error: a.pos,
                     orientation_error: a.ori,
                 });
@@ -443,13 +475,53 @@ impl SerialChain {
             if best.as_ref().is_none_or(|b| a.pos + a.ori < b.pos + b.ori) {
                 best = Some(a);
             }
+            None
+        };
+        for s in given {
+            if let Some(sol) = attempt(s, tried) {
+                return Ok(sol);
+            }
+            tried += 1;
+        }
+        let randoms = if first {
+            options.restarts
+        } else {
+            options.restarts + 1
+        };
+        for _ in 0..randoms {
+            for (s, j) in start.iter_mut().zip(self.joints()) {
+                let (lo, hi) = (
+                    j.limits.0.max(-std::f64::consts::PI * 2.0),
+                    j.limits.1.min(std::f64::consts::PI * 2.0),
+                );
+                *s = lo + (hi - lo) * rng.next_f64();
+            }
+            let s = Start {
+                q: &start[..n],
+                known: None,
+            };
+            if let Some(sol) = attempt(s, tried) {
+                return Ok(sol);
+            }
+            tried += 1;
         }
         let b = best.expect("at least one attempt");
         Err(Error::Unreachable {
             best: b.q[..n].to_vec(),
             position_error: b.pos,
             orientation_error: b.ori,
-            restarts: options.restarts,
+            restarts: tried.saturating_sub(1),
         })
     }
+}
+
+/// The target as a frame, checked to be finite.
+pub(crate) fn checked_target(target: &Isometry3<f64>) -> Result<Frame> {
+    let t = Frame::from_isometry(target);
+    if t.p.iter().chain(t.r.iter()).any(|v| !v.is_finite()) {
+        return Err(Error::NotFinite {
+            what: "the target pose",
+        });
+    }
+    Ok(t)
 }

@@ -7,6 +7,7 @@ mod ik;
 #[cfg(feature = "serde")]
 mod json;
 mod rng;
+mod table;
 #[cfg(feature = "urdf")]
 mod urdf;
 
@@ -16,6 +17,7 @@ pub use error::{Error, Result};
 pub use ik::{IkMode, IkOptions, IkSolution, ToolAxis, log_rotation};
 #[cfg(feature = "serde")]
 pub use json::{Arm, IkTarget, IkTargets, pose_from_json};
+pub use table::{DEFAULT_TABLE_SIZE, IkSolver};
 
 /// nalgebra, re-exported: poses are `nalgebra::Isometry3<f64>`.
 pub use nalgebra;

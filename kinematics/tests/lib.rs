@@ -2,9 +2,10 @@
 //! round trips on every shipped model (closed form and numeric).
 
 use kinematics::{
-    Arm, EOD5_LIMITS, Error, IkMode, IkOptions, SerialChain, ToolAxis, eod5_ik, eod5_ik_nearest,
+    Arm, EOD5_LIMITS, Error, IkMode, IkOptions, IkSolution, IkSolver, SerialChain, ToolAxis,
+    eod5_ik, eod5_ik_nearest,
 };
-use nalgebra::Vector3;
+use nalgebra::{Isometry3, Vector3};
 use proptest::prelude::*;
 
 fn arms() -> Vec<Arm> {
@@ -187,6 +188,29 @@ proptest! {
 /// solver's 99.9 % on Panda makes a failure among 256 random cases likely.)
 #[test]
 fn numeric_ik_round_trip() {
+    for arm in arms() {
+        let opts = IkOptions::default().with_tolerance(1e-9, 1e-9);
+        round_trips(&arm, |t, seed| arm.chain.ik(t, seed, arm.mode, &opts));
+    }
+}
+
+/// The same round trips through an [`IkSolver`] and its table of warm starts.
+#[test]
+fn ik_solver_round_trip() {
+    for arm in arms() {
+        let solver = IkSolver::new(arm.chain.clone(), arm.mode, 256, 3).unwrap();
+        let opts = IkOptions::default().with_tolerance(1e-9, 1e-9);
+        round_trips(&arm, |t, seed| solver.solve(t, seed, &opts));
+    }
+}
+
+/// 400 random reachable targets of `arm` from random seeds: at least 99.5 %
+/// solved, each success reproducing the pose within 1e-9 and the limits, each
+/// failure a typed `Unreachable`.
+fn round_trips(
+    arm: &Arm,
+    solve: impl Fn(&Isometry3<f64>, &[f64]) -> kinematics::Result<IkSolution>,
+) {
     let mut x = 0x2545_F491_4F6C_DD1Du64;
     let mut uniform = || {
         x ^= x << 13;
@@ -194,42 +218,62 @@ fn numeric_ik_round_trip() {
         x ^= x << 17;
         (x >> 11) as f64 / (1u64 << 53) as f64
     };
+    let c = &arm.chain;
+    let (mut ok, n) = (0, 400);
+    for _ in 0..n {
+        let u: Vec<f64> = (0..c.dof()).map(|_| 0.02 + 0.96 * uniform()).collect();
+        let s: Vec<f64> = (0..c.dof()).map(|_| uniform()).collect();
+        let (q, seed) = (within_limits(c, &u), within_limits(c, &s));
+        let target = c.fk(&q).unwrap();
+        match solve(&target, &seed) {
+            Ok(sol) => {
+                let got = c.fk(&sol.q).unwrap();
+                assert!(
+                    (got.translation.vector - target.translation.vector).norm() <= 1e-9,
+                    "{}",
+                    c.name()
+                );
+                assert!(c.check_limits(&sol.q).is_ok());
+                let ori = match arm.mode {
+                    IkMode::Pose => {
+                        let r = got.rotation.to_rotation_matrix().inverse()
+                            * target.rotation.to_rotation_matrix();
+                        kinematics::log_rotation(r.matrix()).norm()
+                    }
+                    _ => (got.rotation * Vector3::z() - target.rotation * Vector3::z()).norm(),
+                };
+                assert!(ori <= 1e-8, "{}: {ori}", c.name());
+                ok += 1;
+            }
+            Err(Error::Unreachable { position_error, .. }) => assert!(position_error.is_finite()),
+            Err(e) => panic!("{}: {e}", c.name()),
+        }
+    }
+    assert!(ok * 1000 >= n * 995, "{}: {ok} of {n}", c.name());
+}
+
+/// A seed that already solves the target is tried first: the solver returns it
+/// untouched; an empty table is refused; the same inputs give the same answer.
+#[test]
+fn ik_solver_tries_a_close_seed_first() {
     for arm in arms() {
         let c = &arm.chain;
-        let (mut ok, n) = (0, 400);
-        for _ in 0..n {
-            let u: Vec<f64> = (0..c.dof()).map(|_| 0.02 + 0.96 * uniform()).collect();
-            let s: Vec<f64> = (0..c.dof()).map(|_| uniform()).collect();
-            let (q, seed) = (within_limits(c, &u), within_limits(c, &s));
-            let target = c.fk(&q).unwrap();
-            let opts = IkOptions::default().with_tolerance(1e-9, 1e-9);
-            match c.ik(&target, &seed, arm.mode, &opts) {
-                Ok(sol) => {
-                    let got = c.fk(&sol.q).unwrap();
-                    assert!(
-                        (got.translation.vector - target.translation.vector).norm() <= 1e-9,
-                        "{}",
-                        c.name()
-                    );
-                    assert!(c.check_limits(&sol.q).is_ok());
-                    let ori = match arm.mode {
-                        IkMode::Pose => {
-                            let r = got.rotation.to_rotation_matrix().inverse()
-                                * target.rotation.to_rotation_matrix();
-                            kinematics::log_rotation(r.matrix()).norm()
-                        }
-                        _ => (got.rotation * Vector3::z() - target.rotation * Vector3::z()).norm(),
-                    };
-                    assert!(ori <= 1e-8, "{}: {ori}", c.name());
-                    ok += 1;
-                }
-                Err(Error::Unreachable { position_error, .. }) => {
-                    assert!(position_error.is_finite())
-                }
-                Err(e) => panic!("{}: {e}", c.name()),
-            }
-        }
-        assert!(ok * 1000 >= n * 995, "{}: {ok} of {n}", c.name());
+        assert!(matches!(
+            IkSolver::new(c.clone(), arm.mode, 0, 0),
+            Err(Error::InvalidModel { .. })
+        ));
+        let solver = IkSolver::new(c.clone(), arm.mode, 64, 1).unwrap();
+        let q = within_limits(c, &vec![0.37; c.dof()]);
+        let target = c.fk(&q).unwrap();
+        let sol = solver.solve(&target, &q, &IkOptions::default()).unwrap();
+        assert_eq!((sol.restarts, sol.iterations), (0, 0), "{}", c.name());
+        assert_eq!(sol.q, q);
+        let far = within_limits(c, &vec![0.9; c.dof()]);
+        let (a, b) = (
+            solver.solve(&target, &far, &IkOptions::default()).unwrap(),
+            solver.solve(&target, &far, &IkOptions::default()).unwrap(),
+        );
+        assert_eq!(a, b);
     }
 }
 
@@ -333,4 +377,59 @@ fn bad_urdf_is_an_invalid_model() {
             .name,
         "c"
     );
+}
+
+/// Targets reached with several joints exactly at a limit (the corners of the
+/// joint box, where clamping matters most): the numeric IK still finds a
+/// configuration within the limits for nearly all of them.
+#[test]
+fn corner_targets_at_several_joint_limits() {
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    let mut uniform = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for arm in arms() {
+        let c = &arm.chain;
+        let solver = IkSolver::new(c.clone(), arm.mode, 256, 5).unwrap();
+        let opts = IkOptions::default().with_tolerance(1e-9, 1e-9);
+        let (mut ok, mut ok_plain, n) = (0, 0, 200);
+        for _ in 0..n {
+            // Each joint at its lower or upper limit with probability 1/3 each.
+            let u: Vec<f64> = (0..c.dof())
+                .map(|_| match (uniform() * 3.0) as u32 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => uniform(),
+                })
+                .collect();
+            let q = within_limits(c, &u);
+            let seed = within_limits(c, &(0..c.dof()).map(|_| uniform()).collect::<Vec<_>>());
+            let target = c.fk(&q).unwrap();
+            for (solved, count) in [
+                (solver.solve(&target, &seed, &opts), &mut ok),
+                (c.ik(&target, &seed, arm.mode, &opts), &mut ok_plain),
+            ] {
+                match solved {
+                    Ok(sol) => {
+                        assert!(c.check_limits(&sol.q).is_ok(), "{}", c.name());
+                        let got = c.fk(&sol.q).unwrap();
+                        assert!(
+                            (got.translation.vector - target.translation.vector).norm() <= 1e-9
+                        );
+                        *count += 1;
+                    }
+                    Err(Error::Unreachable { .. }) => {}
+                    Err(e) => panic!("{}: {e}", c.name()),
+                }
+            }
+        }
+        assert!(
+            ok * 100 >= n * 98 && ok_plain * 100 >= n * 98,
+            "{}: {ok}, {ok_plain} of {n}",
+            c.name()
+        );
+    }
 }

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use kinematics::nalgebra::Vector3;
-use kinematics::{IkMode, IkOptions, IkTargets, ToolAxis, eod5_ik_nearest};
+use kinematics::{
+    DEFAULT_TABLE_SIZE, IkMode, IkOptions, IkSolver, IkTargets, ToolAxis, eod5_ik_nearest,
+};
 use serde_json::{Value, json};
 
 use crate::cli_error::CliError;
@@ -25,7 +27,8 @@ fn bad(msg: impl Into<String>) -> CliError {
     CliError::usage(msg)
 }
 
-/// Solves every target; prints `{"targets", "solved", "median_us"}`.
+/// Solves every target; prints `{"targets", "solved", "median_us", "solver",
+/// "table_s"}` (`table_s`: building the warm-start table, once per batch).
 pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let text = std::fs::read_to_string(&args.input)
         .map_err(|e| bad(format!("cannot read {}: {e}", args.input.display())))?;
@@ -43,6 +46,17 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     let chain = &file.arm.chain;
     let closed_form = chain.is_eod5() && mode == IkMode::PositionAndAxis(ToolAxis::Z);
     let limits: Vec<(f64, f64)> = chain.joints().iter().map(|j| j.limits).collect();
+    // The numeric IK's table of warm starts, built once for the whole batch.
+    let built = Instant::now();
+    let solver = if closed_form {
+        None
+    } else {
+        Some(
+            IkSolver::new(chain.clone(), mode, DEFAULT_TABLE_SIZE, 0)
+                .map_err(|e| bad(e.to_string()))?,
+        )
+    };
+    let table_s = built.elapsed().as_secs_f64();
     let mut out = Vec::with_capacity(targets.len());
     let mut times = Vec::with_capacity(targets.len());
     for t in targets {
@@ -59,26 +73,27 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
             )
             .map(|q| q.to_vec())
         } else {
-            chain.ik(pose, seed, mode, &opts).ok().map(|s| s.q)
+            let solver = solver.as_ref().expect("built when not closed form");
+            solver.solve(pose, seed, &opts).ok().map(|s| s.q)
         };
         let us = start.elapsed().as_secs_f64() * 1e6;
         times.push(us);
         out.push(json!({"id": id, "q": q, "time_us": us}));
     }
     let solved = out.iter().filter(|s| !s["q"].is_null()).count();
-    let solver = if closed_form {
+    let name = if closed_form {
         "boxgrasp-eod5-closed-form"
     } else {
-        "boxgrasp-lm"
+        "boxgrasp-lm-table"
     };
-    let doc = json!({"solver": solver, "solutions": out});
+    let doc = json!({"solver": name, "solutions": out});
     std::fs::write(&args.output, doc.to_string())
         .map_err(|e| CliError::failure(format!("cannot write {}: {e}", args.output.display())))?;
     times.sort_by(f64::total_cmp);
     let median = times.get(times.len() / 2).copied();
     println!(
         "{}",
-        json!({"targets": targets.len(), "solved": solved, "median_us": median, "solver": solver})
+        json!({"targets": targets.len(), "solved": solved, "median_us": median, "solver": name, "table_s": table_s})
     );
     Ok(())
 }
