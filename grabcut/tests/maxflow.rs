@@ -555,8 +555,8 @@ fn a_terminal_residual_of_i32_min_is_an_overflow_not_a_wrong_flow() {
 
 /// A random grid big enough to be solved in parts (2-D 4- and 8-connected, and
 /// 3-D), against the general graph (the same edges): the same flow, a cut of
-/// that capacity, every grid edge's residuals within its capacities; then a
-/// reused solve after terminal changes against a fresh general graph.
+/// that capacity, every grid edge's residuals within its capacities; then
+/// reused solves after terminal and edge changes against fresh general graphs.
 #[test]
 fn large_grids_solved_in_parts_equal_the_general_graph() {
     let mut r = 0x9e37_79b9_7f4a_7c15u64;
@@ -628,17 +628,29 @@ fn large_grids_solved_in_parts_equal_the_general_graph() {
             let (_, _, c, rc) = s.edges[k];
             assert!(ru >= 0 && rv >= 0 && ru + rv == c + rc, "{conn:?} edge {k}");
         }
-        for i in (0..n).step_by(5) {
-            let (a, b) = ((next(40) - 30).max(0), (next(40) - 30).max(0));
-            s.terminals[i] = (a, b);
-            grid.set_terminal_capacities(NodeId::new(i as u32), a, b)
-                .unwrap();
+        // Reused solves (in parts too) after changes of terminals and edges.
+        for round in 0..3 {
+            for i in (round..n).step_by(5) {
+                let (a, b) = ((next(40) - 30).max(0), (next(40) - 30).max(0));
+                s.terminals[i] = (a, b);
+                grid.set_terminal_capacities(NodeId::new(i as u32), a, b)
+                    .unwrap();
+            }
+            for k in (round..edges.len()).step_by(7) {
+                let (u, dir) = edges[k];
+                let (c, rc) = (next(12), next(12));
+                grid.set_neighbor_capacities(NodeId::new(u), dir, c, rc)
+                    .unwrap();
+                s.edges[k].2 = c;
+                s.edges[k].3 = rc;
+            }
+            let f2 = grid.maxflow().unwrap();
+            let (mut general, _) = build_i64(&s);
+            assert_eq!(f2, general.maxflow().unwrap(), "{conn:?} reused {round}");
+            assert_eq!(cut_capacity(&grid, &s), f2, "{conn:?} reused {round}");
         }
-        let f2 = grid.maxflow().unwrap();
-        let (mut general, _) = build_i64(&s);
-        assert_eq!(f2, general.maxflow().unwrap(), "{conn:?} reused");
-        assert_eq!(cut_capacity(&grid, &s), f2, "{conn:?} reused");
         // A fresh solve of the changed grid, in parts again, agrees.
+        let f2 = grid.flow();
         assert_eq!(grid.maxflow_fresh().unwrap(), f2);
     }
 }

@@ -291,11 +291,42 @@ impl<C: Capacity> Core<C> {
     /// starts at zero; the part may be solved alone once its arcs leaving
     /// `lo..hi` are closed ([`Core::close_arc`]).
     pub(crate) fn part(&self, lo: usize, hi: usize, k: usize) -> Self {
+        let shift = (lo * k) as u32;
+        let nodes = self.nodes[lo..hi]
+            .iter()
+            .map(|&n| {
+                let mut n = n;
+                if n.parent < ORPHAN {
+                    n.parent -= shift; // a node's tree arc is its own: in the part
+                }
+                n
+            })
+            .collect();
         Self {
-            nodes: self.nodes[lo..hi].to_vec(),
+            nodes,
             rcap: self.rcap[lo * k..hi * k].to_vec(),
+            time: self.time,
+            solves: self.solves,
             ..Self::new(0, 0)
         }
+    }
+
+    /// The arc to node `i`'s parent, if it has a node for a parent.
+    pub(crate) fn parent_arc(&self, i: u32) -> Option<u32> {
+        let p = self.nodes[i as usize].parent;
+        (p < ORPHAN).then_some(p)
+    }
+
+    /// Takes the list of marked nodes (their flags stay set).
+    pub(crate) fn take_marked(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.marked)
+    }
+
+    /// Queues a node whose flag is already set for repair (a mark handed over
+    /// from the whole graph to a part).
+    pub(crate) fn keep_mark(&mut self, i: u32) {
+        self.nodes[i as usize].flags |= MARKED;
+        self.marked.push(i);
     }
 
     /// Sets an arc's residual to zero (in a part: an arc to a node it does not own).
@@ -303,9 +334,9 @@ impl<C: Capacity> Core<C> {
         self.rcap[a as usize] = C::ZERO;
     }
 
-    /// Leaves node `i` of a part out: no terminal residual, no arc.
+    /// Leaves node `i` of a part out: no terminal residual, no arc, in no tree.
     pub(crate) fn close_node(&mut self, i: u32, k: usize) {
-        self.nodes[i as usize].tr = C::ZERO;
+        self.nodes[i as usize] = Node::FREE;
         let a = i as usize * k;
         self.rcap[a..a + k].fill(C::ZERO);
     }
@@ -351,6 +382,11 @@ impl<C: Capacity> Core<C> {
     /// parts' borders are active ([`Core::activate`]).
     pub(crate) fn set_solved(&mut self) {
         self.solves = self.solves.max(1);
+    }
+
+    /// Empties the active queue (after parts are absorbed, its links are stale).
+    pub(crate) fn reset_queue(&mut self) {
+        self.queue = [(NONE, NONE); 2];
     }
 
     /// Queues node `i` for growth if it is in a tree.

@@ -439,7 +439,7 @@ impl<C: Capacity> GridGraph<C> {
     /// reused solve). The result is an exact maximum flow; only the work is
     /// split. Memory: the bands hold a copy of the nodes and arcs while they
     /// are solved.
-    fn solve_in_parts(&mut self) -> Result<C::Flow> {
+    fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
         let cuts: Vec<usize> = (0..=PARTS).map(|j| j * layers / PARTS).collect();
@@ -454,13 +454,25 @@ impl<C: Capacity> GridGraph<C> {
                 (lo, hi, from, to)
             })
             .collect();
-        self.core.clear_marks();
+        // A reused solve hands each band its marked nodes; a fresh one drops them.
+        let marked = if reuse {
+            self.core.take_marked()
+        } else {
+            self.core.clear_marks();
+            Vec::new()
+        };
         let (core, topo) = (&self.core, &self.topo);
         let parts = crate::parallel::map_each(&bands, |&(lo, hi, from, to)| {
             let mut part = core.part(lo, hi, k);
             let local = |i: usize| (i - lo) as u32;
             for i in (lo..from).chain(to..hi) {
                 part.close_node(local(i), k);
+            }
+            for &i in marked
+                .iter()
+                .filter(|&&i| (from..to).contains(&(i as usize)))
+            {
+                part.keep_mark(local(i as usize));
             }
             let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
             let edges =
@@ -471,8 +483,15 @@ impl<C: Capacity> GridGraph<C> {
                         part.close_arc(a - (lo * k) as u32);
                     }
                 }
+                // A tree arc across the cut is closed now: the node needs repair.
+                let crosses = core
+                    .parent_arc(i as u32)
+                    .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
+                if reuse && crosses {
+                    part.mark(local(i));
+                }
             }
-            with_topo_ref!(topo, t => part.solve(t, false)).map(|_| part)
+            with_topo_ref!(topo, t => part.solve(t, reuse)).map(|_| part)
         });
         for (part, &(lo, _, from, to)) in parts.into_iter().zip(&bands) {
             let topo = &self.topo;
@@ -483,6 +502,7 @@ impl<C: Capacity> GridGraph<C> {
             self.core.absorb(&part?, lo, (from, to), k, keep)?;
         }
         self.core.set_solved();
+        self.core.reset_queue();
         for &c in &cuts[1..PARTS] {
             for i in (c - 1) * layer..(c + 1) * layer {
                 self.core.activate(i as u32);
@@ -513,8 +533,8 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
     }
 
     fn maxflow(&mut self) -> Result<C::Flow> {
-        if self.core.solves == 0 && self.split_layers().is_some() {
-            return self.solve_in_parts();
+        if self.split_layers().is_some() {
+            return self.solve_in_parts(self.core.solves > 0);
         }
         let core = &mut self.core;
         with_topo!(self, t => core.solve(t, true))
@@ -522,7 +542,7 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
 
     fn maxflow_fresh(&mut self) -> Result<C::Flow> {
         if self.split_layers().is_some() {
-            return self.solve_in_parts();
+            return self.solve_in_parts(false);
         }
         let core = &mut self.core;
         with_topo!(self, t => core.solve(t, false))
