@@ -11,10 +11,10 @@
 //! "Cache-efficient graph cuts on structured grids" (CVPR 2012), without their
 //! blocked tiling.
 //!
-//! A large grid's first (or fresh) solve is split in two bands of layers solved
-//! in parallel and then joined (`solve_in_parts`): the flow is
-//! exact either way; the split depends on the grid's size only, so the cut does
-//! not depend on the number of threads.
+//! A large grid's solves (fresh and reused) are split in two bands of layers
+//! solved in parallel and then joined (`solve_in_parts`): the flow is exact
+//! either way; the split depends on the grid's size only, so the cut does not
+//! depend on the number of threads.
 
 use std::ops::Range;
 
@@ -430,15 +430,18 @@ impl<C: Capacity> GridGraph<C> {
             .then_some((layer, layers))
     }
 
-    /// A fresh solve in parts, after Liu & Sun ("Parallel graph-cuts by adaptive
+    /// A solve in parts (fresh, or `reuse`d from the last solve's flow and
+    /// trees), after Liu & Sun ("Parallel graph-cuts by adaptive
     /// bottom-up merging", CVPR 2010): the grid is cut into bands of layers;
     /// each band, with the arcs leaving it closed, is solved on its own (in
     /// parallel); the bands' flows and trees, put back together, are a valid
     /// flow with valid search trees of the whole grid, from which BK continues
     /// once the nodes beside the cuts are active (the same continuation as a
-    /// reused solve). The result is an exact maximum flow; only the work is
-    /// split. Memory: the bands hold a copy of the nodes and arcs while they
-    /// are solved.
+    /// reused solve). When reusing, each band gets the marked nodes it owns,
+    /// and its nodes whose tree arc crosses a cut (now closed) are marked too,
+    /// so the band repairs them. The result is an exact maximum flow; only the
+    /// work is split. Memory: the bands hold a copy of the nodes and arcs while
+    /// they are solved.
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
