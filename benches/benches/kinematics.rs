@@ -1,12 +1,15 @@
-//! Kinematics: FK, Jacobian, closed-form eod5 IK and numeric IK on the shipped
-//! arms (seeded random configurations within limits).
+//! Kinematics: FK, Jacobian, closed-form eod5 IK and numeric IK (plain and with
+//! the warm-start table) on the shipped arms (seeded random configurations
+//! within limits).
 
 use std::hint::black_box;
 
 use boxgrasp_benches::XorShift;
 use criterion::{Criterion, criterion_group, criterion_main};
 use kinematics::nalgebra::Vector3;
-use kinematics::{Arm, EOD5_LIMITS, IkOptions, SerialChain, eod5_ik_nearest};
+use kinematics::{
+    Arm, DEFAULT_TABLE_SIZE, EOD5_LIMITS, IkOptions, IkSolver, SerialChain, eod5_ik_nearest,
+};
 
 fn arms() -> Vec<(&'static str, Arm)> {
     let v: serde_json::Value =
@@ -53,6 +56,13 @@ fn kin(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % targets.len();
                 black_box(ch.ik(&targets[i], &seeds[i], arm.mode, &opts).is_ok())
+            })
+        });
+        let solver = IkSolver::new(ch.clone(), arm.mode, DEFAULT_TABLE_SIZE, 0).expect("table");
+        g.bench_function(format!("ik_table/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % targets.len();
+                black_box(solver.solve(&targets[i], &seeds[i], &opts).is_ok())
             })
         });
     }
