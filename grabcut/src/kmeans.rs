@@ -7,7 +7,7 @@
 use crate::feature::{Feature, dist2, has_depth};
 use crate::parallel::{for_chunks_mut, map_chunks_mut};
 use crate::rng::SplitMix64;
-use crate::simd::{mask, select, select_u32};
+use crate::simd::{BATCH, mask, planes, select, select_u32};
 
 /// k-means options.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,23 +122,13 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
     labels
 }
 
-/// Points per batch of [`nearest_centres`].
-const BATCH: usize = 32;
-
 /// The nearest centre of each of up to [`BATCH`] points, centre by centre over
 /// the batch so that the loop vectorises. f32 is plenty to pick the nearest
 /// centre; depth counts where both the point and the centre have it.
 #[allow(clippy::needless_range_loop)] // lanes of fixed-size arrays
 #[inline]
 fn nearest_centres(points: &[Feature], centres: &[Feature], out: &mut [u8]) {
-    let n = points.len();
-    let mut z = [[0.0f32; BATCH]; 4];
-    for l in 0..BATCH {
-        let p = points[if l < n { l } else { 0 }];
-        for c in 0..4 {
-            z[c][l] = p[c];
-        }
-    }
+    let z = planes(points);
     let mut best = [f32::INFINITY; BATCH];
     let mut arg = [0u32; BATCH];
     for (j, c) in centres.iter().enumerate() {

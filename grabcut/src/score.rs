@@ -19,10 +19,7 @@
 use crate::DataTerm;
 use crate::feature::Feature;
 use crate::gmm::Gmm;
-use crate::simd::{mask, select, select_u32};
-
-/// Pixels per batch.
-pub(crate) const BATCH: usize = 32;
+use crate::simd::{BATCH, mask, planes, select, select_u32};
 
 /// Components a scorer holds at most (as [`Gmm::from_samples`] allows).
 const MAX_K: usize = 16;
@@ -112,14 +109,7 @@ impl Scorer {
 
     fn score_batch(&self, features: &[Feature], cost: &mut [f32], comp: &mut [u8]) {
         let n = features.len();
-        // The batch as planes; lanes past `n` repeat pixel 0 and are not written.
-        let mut z = [[0.0f32; BATCH]; 4];
-        for l in 0..BATCH {
-            let f = features[if l < n { l } else { 0 }];
-            for c in 0..4 {
-                z[c][l] = f[c];
-            }
-        }
+        let z = planes(features);
         // c2[k] = ln det + Mahalanobis^2 of each lane under component k.
         let k_n = self.components.len();
         let mut c2 = [[0.0f32; BATCH]; MAX_K];

@@ -17,6 +17,17 @@ fn arms() -> Vec<Arm> {
         .collect()
 }
 
+/// Uniform numbers in [0, 1) from a xorshift generator.
+fn uniform_stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut x = seed;
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 fn within_limits(arm: &SerialChain, u: &[f64]) -> Vec<f64> {
     arm.joints()
         .iter()
@@ -211,13 +222,7 @@ fn round_trips(
     arm: &Arm,
     solve: impl Fn(&Isometry3<f64>, &[f64]) -> kinematics::Result<IkSolution>,
 ) {
-    let mut x = 0x2545_F491_4F6C_DD1Du64;
-    let mut uniform = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_stream(0x2545_F491_4F6C_DD1D);
     let c = &arm.chain;
     let (mut ok, n) = (0, 400);
     for _ in 0..n {
@@ -384,13 +389,7 @@ fn bad_urdf_is_an_invalid_model() {
 /// configuration within the limits for nearly all of them.
 #[test]
 fn corner_targets_at_several_joint_limits() {
-    let mut x = 0x9E37_79B9_7F4A_7C15u64;
-    let mut uniform = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_stream(0x9E37_79B9_7F4A_7C15);
     for arm in arms() {
         let c = &arm.chain;
         let solver = IkSolver::new(c.clone(), arm.mode, 256, 5).unwrap();
