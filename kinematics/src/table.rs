@@ -65,7 +65,8 @@ pub struct IkSolver {
 impl IkSolver {
     /// A solver for `chain` and `mode` with `table_size` configurations drawn
     /// uniformly within the joint limits (unlimited joints within ±2π) from
-    /// `seed`. Building costs one forward kinematics per entry.
+    /// `seed`. Building costs one forward kinematics and Jacobian per entry
+    /// (kept, so an attempt from an entry starts without one).
     ///
     /// # Errors
     /// [`Error::InvalidModel`] if `table_size` is 0.
