@@ -109,7 +109,7 @@ impl Frame {
     /// Rotation by `angle` about unit `axis` (Rodrigues).
     #[inline]
     fn rotation(axis: &Vector3<f64>, angle: f64) -> Self {
-        let (s, c) = angle.sin_cos();
+        let (s, c) = crate::trig::sin_cos(angle);
         let (x, y, z) = (axis.x, axis.y, axis.z);
         let t = 1.0 - c;
         Self {
@@ -236,7 +236,7 @@ impl Link {
                     JointKind::Prismatic => (self.offset, self.d + q),
                 };
                 if theta != 0.0 {
-                    let (s, c) = theta.sin_cos();
+                    let (s, c) = crate::trig::sin_cos(theta);
                     let c0: Vector3<f64> = t.r.column(0).into();
                     let c1: Vector3<f64> = t.r.column(1).into();
                     t.r.set_column(0, &(c0 * c + c1 * s));

@@ -8,6 +8,7 @@ mod ik;
 mod json;
 mod rng;
 mod table;
+mod trig;
 #[cfg(feature = "urdf")]
 mod urdf;
 
