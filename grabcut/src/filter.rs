@@ -7,6 +7,11 @@
 //! `|dR| + |dG| + |dB|`, i.e. weight `exp(-L1^2 / (2 sigma_color^2))`; the space
 //! kernel `exp(-r^2 / (2 sigma_space^2))`; borders are mirrored without repeating
 //! the edge pixel (OpenCV's BORDER_REFLECT_101); the result is rounded half to even.
+//!
+//! Runs of 16 output pixels are filtered together from planar copies of the
+//! image with a mirrored margin, so every tap is one offset for the whole run
+//! and the arithmetic vectorises; each pixel's sums are taken in the same order
+//! as a direct per-pixel evaluation, which gives the same bytes (tested).
 
 use std::ops::Deref;
 
@@ -98,39 +103,68 @@ where
         (if m >= n { period - m } else { m }) as usize
     };
     let src = &image.as_raw()[..3 * w as usize * h as usize];
-    let row = |y: usize, dst: &mut [u8]| {
-        let y = y as i64;
-        for x in 0..wi {
-            let c = 3 * (y * wi + x) as usize;
-            let (r0, g0, b0) = (
-                i32::from(src[c]),
-                i32::from(src[c + 1]),
-                i32::from(src[c + 2]),
-            );
-            let (mut sr, mut sg, mut sb, mut sw) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-            let interior = x >= radius && y >= radius && x + radius < wi && y + radius < hi;
-            for &(dx, dy, ws) in &window {
-                let j = if interior {
-                    3 * ((y + dy) * wi + x + dx) as usize
-                } else {
-                    3 * (reflect(y + dy, hi) * w as usize + reflect(x + dx, wi))
-                };
-                let (r, g, b) = (
-                    i32::from(src[j]),
-                    i32::from(src[j + 1]),
-                    i32::from(src[j + 2]),
-                );
-                let l1 = ((r - r0).abs() + (g - g0).abs() + (b - b0).abs()) as usize;
-                let wt = ws * color_lut[l1];
-                sr += wt * r as f32;
-                sg += wt * g as f32;
-                sb += wt * b as f32;
-                sw += wt;
+    // The image as three planes with a mirrored margin of `radius` pixels: every
+    // tap of every pixel is then a fixed offset, and a run of output pixels reads
+    // runs of neighbours (so the tap loop vectorises across pixels).
+    let r = radius as usize;
+    let (pw, ph) = (w as usize + 2 * r, h as usize + 2 * r);
+    // Slack past the end: the last run of a row may read (and discard) lanes
+    // beyond it.
+    let mut planes = vec![vec![0i32; pw * ph + LANES]; 3];
+    for py in 0..ph {
+        let sy = reflect(py as i64 - radius, hi);
+        for px in 0..pw {
+            let sx = reflect(px as i64 - radius, wi);
+            let s = 3 * (sy * w as usize + sx);
+            for (c, plane) in planes.iter_mut().enumerate() {
+                plane[py * pw + px] = i32::from(src[s + c]);
             }
-            let o = 3 * x as usize;
-            dst[o] = (sr / sw).round_ties_even().clamp(0.0, 255.0) as u8;
-            dst[o + 1] = (sg / sw).round_ties_even().clamp(0.0, 255.0) as u8;
-            dst[o + 2] = (sb / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+        }
+    }
+    let taps: Vec<(usize, f32)> = window
+        .iter()
+        .map(|&(dx, dy, ws)| (((dy + radius) as usize) * pw + (dx + radius) as usize, ws))
+        .collect();
+    let mut lut = [0.0f32; 768];
+    lut.copy_from_slice(&color_lut);
+    let (pr, pg, pb) = (&planes[0], &planes[1], &planes[2]);
+    // Lanes of fixed-size arrays read best with indices.
+    #[allow(clippy::needless_range_loop)]
+    let row = |y: usize, dst: &mut [u8]| {
+        for x0 in (0..w as usize).step_by(LANES) {
+            let n = LANES.min(w as usize - x0);
+            // Index of the run's first pixel in the planes, less the window's
+            // offset of the (-radius, -radius) corner.
+            let corner = y * pw + x0;
+            let centre = corner + r * pw + r;
+            let mut c = [[0i32; LANES]; 3];
+            for (ck, plane) in c.iter_mut().zip([pr, pg, pb]) {
+                ck.copy_from_slice(&plane[centre..centre + LANES]);
+            }
+            let mut acc = [[0.0f32; LANES]; 4];
+            for &(off, ws) in &taps {
+                let at = corner + off;
+                let (qr, qg, qb) = (
+                    &pr[at..at + LANES],
+                    &pg[at..at + LANES],
+                    &pb[at..at + LANES],
+                );
+                for l in 0..LANES {
+                    let l1 =
+                        (qr[l] - c[0][l]).abs() + (qg[l] - c[1][l]).abs() + (qb[l] - c[2][l]).abs();
+                    let wt = ws * lut[(l1 as usize).min(767)];
+                    acc[0][l] += wt * qr[l] as f32;
+                    acc[1][l] += wt * qg[l] as f32;
+                    acc[2][l] += wt * qb[l] as f32;
+                    acc[3][l] += wt;
+                }
+            }
+            for l in 0..n {
+                let o = 3 * (x0 + l);
+                for k in 0..3 {
+                    dst[o + k] = (acc[k][l] / acc[3][l]).round_ties_even().clamp(0.0, 255.0) as u8;
+                }
+            }
         }
     };
     let stride = 3 * w as usize;
@@ -148,9 +182,159 @@ where
     Ok(out)
 }
 
+/// Output pixels filtered together.
+const LANES: usize = 16;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The direct per-pixel form of the filter (the implementation before the
+    /// planes): the planar one must give the same bytes.
+    fn reference<C>(
+        image: &ImageBuffer<Rgb<u8>, C>,
+        d: i32,
+        sigma_color: f64,
+        sigma_space: f64,
+    ) -> Result<RgbImage>
+    where
+        C: Deref<Target = [u8]>,
+    {
+        if !sigma_color.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "sigma_color",
+                value: sigma_color,
+            });
+        }
+        if !sigma_space.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "sigma_space",
+                value: sigma_space,
+            });
+        }
+        let sigma_color = if sigma_color <= 0.0 { 1.0 } else { sigma_color };
+        let sigma_space = if sigma_space <= 0.0 { 1.0 } else { sigma_space };
+        let radius = if d <= 0 {
+            (sigma_space * 1.5).round() as i64
+        } else {
+            i64::from(d / 2)
+        }
+        .max(1);
+        if radius > 64 {
+            return Err(Error::InvalidParameter {
+                name: "filter radius",
+                value: radius as f64,
+            });
+        }
+        let (w, h) = image.dimensions();
+        let (wi, hi) = (i64::from(w), i64::from(h));
+        let mut out = RgbImage::new(w, h);
+        if w == 0 || h == 0 {
+            return Ok(out);
+        }
+        let color_lut: Vec<f32> = (0..256 * 3)
+            .map(|i| (-0.5 * (i * i) as f64 / (sigma_color * sigma_color)).exp() as f32)
+            .collect();
+        let mut window: Vec<(i64, i64, f32)> = Vec::new();
+        for dy in -radius..=radius {
+            for dx in -radius..=radius {
+                let r2 = (dx * dx + dy * dy) as f64;
+                if r2.sqrt() > radius as f64 {
+                    continue;
+                }
+                window.push((
+                    dx,
+                    dy,
+                    (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32,
+                ));
+            }
+        }
+        // BORDER_REFLECT_101: -1 -> 1, n -> n - 2 (a 1-pixel axis maps to 0).
+        let reflect = |v: i64, n: i64| -> usize {
+            if n == 1 {
+                return 0;
+            }
+            let period = 2 * (n - 1);
+            let m = v.rem_euclid(period);
+            (if m >= n { period - m } else { m }) as usize
+        };
+        let src = &image.as_raw()[..3 * w as usize * h as usize];
+        // Lanes of fixed-size arrays read best with indices.
+        #[allow(clippy::needless_range_loop)]
+        let row = |y: usize, dst: &mut [u8]| {
+            let y = y as i64;
+            for x in 0..wi {
+                let c = 3 * (y * wi + x) as usize;
+                let (r0, g0, b0) = (
+                    i32::from(src[c]),
+                    i32::from(src[c + 1]),
+                    i32::from(src[c + 2]),
+                );
+                let (mut sr, mut sg, mut sb, mut sw) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+                let interior = x >= radius && y >= radius && x + radius < wi && y + radius < hi;
+                for &(dx, dy, ws) in &window {
+                    let j = if interior {
+                        3 * ((y + dy) * wi + x + dx) as usize
+                    } else {
+                        3 * (reflect(y + dy, hi) * w as usize + reflect(x + dx, wi))
+                    };
+                    let (r, g, b) = (
+                        i32::from(src[j]),
+                        i32::from(src[j + 1]),
+                        i32::from(src[j + 2]),
+                    );
+                    let l1 = ((r - r0).abs() + (g - g0).abs() + (b - b0).abs()) as usize;
+                    let wt = ws * color_lut[l1];
+                    sr += wt * r as f32;
+                    sg += wt * g as f32;
+                    sb += wt * b as f32;
+                    sw += wt;
+                }
+                let o = 3 * x as usize;
+                dst[o] = (sr / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+                dst[o + 1] = (sg / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+                dst[o + 2] = (sb / sw).round_ties_even().clamp(0.0, 255.0) as u8;
+            }
+        };
+        let stride = 3 * w as usize;
+        out.chunks_mut(stride)
+            .enumerate()
+            .for_each(|(y, d)| row(y, d));
+        Ok(out)
+    }
+
+    #[test]
+    fn planar_filter_equals_the_per_pixel_form() {
+        let mut state = 0x1234_5678u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        for (w, h, d, sc, ss) in [
+            (37u32, 23u32, 9, 75.0, 75.0),
+            (64, 40, 5, 20.0, 3.0),
+            (5, 3, 9, 30.0, 2.0),
+            (1, 9, 3, 10.0, 1.0),
+            (53, 17, 0, 30.0, 2.0),
+        ] {
+            let img = RgbImage::from_fn(w, h, |x, y| {
+                let n = next();
+                let base = if (x / 7 + y / 5) % 2 == 0 { 60 } else { 180 };
+                Rgb([
+                    (base + (n & 31)) as u8,
+                    (base / 2 + ((n >> 8) & 63)) as u8,
+                    ((n >> 16) & 255) as u8,
+                ])
+            });
+            let (a, b) = (
+                bilateral_filter(&img, d, sc, ss).unwrap(),
+                reference(&img, d, sc, ss).unwrap(),
+            );
+            assert_eq!(a, b, "{w}x{h} d={d}");
+        }
+    }
 
     #[test]
     fn constant_image_is_unchanged_and_tiny_images_work() {
