@@ -56,8 +56,9 @@ pub(crate) struct Node<C> {
     next: u32,
     /// Time stamp of `dist`.
     ts: u32,
-    /// Distance to the terminal (a heuristic: correctness never depends on it).
-    dist: u32,
+    /// Distance to the terminal (a heuristic: correctness never depends on it),
+    /// saturating: 16 bits keep the node at 20 bytes with i32 capacities.
+    dist: u16,
     /// Signed terminal residual: > 0 from the source, < 0 to the sink.
     pub(crate) tr: C,
     flags: u8,
@@ -636,7 +637,7 @@ impl<C: Capacity> Core<C> {
                 self.set_sink(j, sink);
                 self.nodes[ju].parent = s;
                 self.nodes[ju].ts = ts_i;
-                self.nodes[ju].dist = dist_i + 1;
+                self.nodes[ju].dist = dist_i.saturating_add(1);
                 self.set_active(j);
             } else if self.is_sink(j) != sink {
                 return if sink { s } else { a };
@@ -644,7 +645,7 @@ impl<C: Capacity> Core<C> {
                 // Heuristic: a shorter path to the terminal through i.
                 self.nodes[ju].parent = s;
                 self.nodes[ju].ts = ts_i;
-                self.nodes[ju].dist = dist_i + 1;
+                self.nodes[ju].dist = dist_i.saturating_add(1);
             }
         }
         NONE
@@ -777,7 +778,7 @@ impl<C: Capacity> Core<C> {
             let valid = loop {
                 let ju = j as usize;
                 if self.nodes[ju].ts == time {
-                    d = d.saturating_add(self.nodes[ju].dist);
+                    d = d.saturating_add(u32::from(self.nodes[ju].dist));
                     break true;
                 }
                 let a = self.nodes[ju].parent;
@@ -801,7 +802,7 @@ impl<C: Capacity> Core<C> {
                 let mut j = j0;
                 while self.nodes[j as usize].ts != time {
                     self.nodes[j as usize].ts = time;
-                    self.nodes[j as usize].dist = d;
+                    self.nodes[j as usize].dist = d.min(u32::from(u16::MAX)) as u16;
                     d -= 1;
                     j = topo.head(self.nodes[j as usize].parent);
                 }
@@ -811,7 +812,7 @@ impl<C: Capacity> Core<C> {
         if best != NONE {
             self.nodes[iu].parent = best;
             self.nodes[iu].ts = time;
-            self.nodes[iu].dist = best_d + 1;
+            self.nodes[iu].dist = best_d.saturating_add(1).min(u32::from(u16::MAX)) as u16;
             return;
         }
         self.nodes[iu].parent = NONE;
@@ -834,5 +835,17 @@ impl<C: Capacity> Core<C> {
                 self.set_orphan_rear(j);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Node;
+
+    /// The node layout the memory figures in the docs rely on.
+    #[test]
+    fn a_node_takes_20_bytes_with_i32_capacities() {
+        assert_eq!(std::mem::size_of::<Node<i32>>(), 20);
+        assert_eq!(std::mem::size_of::<Node<f64>>(), 24);
     }
 }
