@@ -44,64 +44,17 @@ pub fn bilateral_filter<C>(
 where
     C: Deref<Target = [u8]>,
 {
-    if !sigma_color.is_finite() {
-        return Err(Error::InvalidParameter {
-            name: "sigma_color",
-            value: sigma_color,
-        });
-    }
-    if !sigma_space.is_finite() {
-        return Err(Error::InvalidParameter {
-            name: "sigma_space",
-            value: sigma_space,
-        });
-    }
-    let sigma_color = if sigma_color <= 0.0 { 1.0 } else { sigma_color };
-    let sigma_space = if sigma_space <= 0.0 { 1.0 } else { sigma_space };
-    let radius = if d <= 0 {
-        (sigma_space * 1.5).round() as i64
-    } else {
-        i64::from(d / 2)
-    }
-    .max(1);
-    if radius > 64 {
-        return Err(Error::InvalidParameter {
-            name: "filter radius",
-            value: radius as f64,
-        });
-    }
+    let Kernel {
+        radius,
+        color_lut,
+        window,
+    } = Kernel::new(d, sigma_color, sigma_space)?;
     let (w, h) = image.dimensions();
     let (wi, hi) = (i64::from(w), i64::from(h));
     let mut out = RgbImage::new(w, h);
     if w == 0 || h == 0 {
         return Ok(out);
     }
-    let color_lut: Vec<f32> = (0..256 * 3)
-        .map(|i| (-0.5 * (i * i) as f64 / (sigma_color * sigma_color)).exp() as f32)
-        .collect();
-    let mut window: Vec<(i64, i64, f32)> = Vec::new();
-    for dy in -radius..=radius {
-        for dx in -radius..=radius {
-            let r2 = (dx * dx + dy * dy) as f64;
-            if r2.sqrt() > radius as f64 {
-                continue;
-            }
-            window.push((
-                dx,
-                dy,
-                (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32,
-            ));
-        }
-    }
-    // BORDER_REFLECT_101: -1 -> 1, n -> n - 2 (a 1-pixel axis maps to 0).
-    let reflect = |v: i64, n: i64| -> usize {
-        if n == 1 {
-            return 0;
-        }
-        let period = 2 * (n - 1);
-        let m = v.rem_euclid(period);
-        (if m >= n { period - m } else { m }) as usize
-    };
     let src = &image.as_raw()[..3 * w as usize * h as usize];
     // The image as three planes with a mirrored margin of `radius` pixels: every
     // tap of every pixel is then a fixed offset, and a run of output pixels reads
@@ -125,8 +78,7 @@ where
         .iter()
         .map(|&(dx, dy, ws)| (((dy + radius) as usize) * pw + (dx + radius) as usize, ws))
         .collect();
-    let mut lut = [0.0f32; 768];
-    lut.copy_from_slice(&color_lut);
+    let lut = &color_lut;
     let (pr, pg, pb) = (&planes[0], &planes[1], &planes[2]);
     // Lanes of fixed-size arrays read best with indices.
     #[allow(clippy::needless_range_loop)]
@@ -185,21 +137,17 @@ where
 /// Output pixels filtered together.
 const LANES: usize = 16;
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// The filter's validated parameters and its two kernels.
+struct Kernel {
+    radius: i64,
+    /// Range weight by L1 colour distance (0..=765).
+    color_lut: [f32; 768],
+    /// The disk's offsets `(dx, dy)` and their space weights, in tap order.
+    window: Vec<(i64, i64, f32)>,
+}
 
-    /// The direct per-pixel form of the filter (the implementation before the
-    /// planes): the planar one must give the same bytes.
-    fn reference<C>(
-        image: &ImageBuffer<Rgb<u8>, C>,
-        d: i32,
-        sigma_color: f64,
-        sigma_space: f64,
-    ) -> Result<RgbImage>
-    where
-        C: Deref<Target = [u8]>,
-    {
+impl Kernel {
+    fn new(d: i32, sigma_color: f64, sigma_space: f64) -> Result<Self> {
         if !sigma_color.is_finite() {
             return Err(Error::InvalidParameter {
                 name: "sigma_color",
@@ -226,41 +174,64 @@ mod tests {
                 value: radius as f64,
             });
         }
+        let color_lut = std::array::from_fn(|i| {
+            (-0.5 * (i * i) as f64 / (sigma_color * sigma_color)).exp() as f32
+        });
+        let mut window = Vec::new();
+        for dy in -radius..=radius {
+            for dx in -radius..=radius {
+                let r2 = (dx * dx + dy * dy) as f64;
+                if r2.sqrt() <= radius as f64 {
+                    let ws = (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32;
+                    window.push((dx, dy, ws));
+                }
+            }
+        }
+        Ok(Self {
+            radius,
+            color_lut,
+            window,
+        })
+    }
+}
+
+/// BORDER_REFLECT_101: -1 -> 1, n -> n - 2 (a 1-pixel axis maps to 0).
+fn reflect(v: i64, n: i64) -> usize {
+    if n == 1 {
+        return 0;
+    }
+    let period = 2 * (n - 1);
+    let m = v.rem_euclid(period);
+    (if m >= n { period - m } else { m }) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The direct per-pixel form of the filter (the implementation before the
+    /// planes): the planar one must give the same bytes.
+    fn reference<C>(
+        image: &ImageBuffer<Rgb<u8>, C>,
+        d: i32,
+        sigma_color: f64,
+        sigma_space: f64,
+    ) -> Result<RgbImage>
+    where
+        C: Deref<Target = [u8]>,
+    {
+        let Kernel {
+            radius,
+            color_lut,
+            window,
+        } = Kernel::new(d, sigma_color, sigma_space)?;
         let (w, h) = image.dimensions();
         let (wi, hi) = (i64::from(w), i64::from(h));
         let mut out = RgbImage::new(w, h);
         if w == 0 || h == 0 {
             return Ok(out);
         }
-        let color_lut: Vec<f32> = (0..256 * 3)
-            .map(|i| (-0.5 * (i * i) as f64 / (sigma_color * sigma_color)).exp() as f32)
-            .collect();
-        let mut window: Vec<(i64, i64, f32)> = Vec::new();
-        for dy in -radius..=radius {
-            for dx in -radius..=radius {
-                let r2 = (dx * dx + dy * dy) as f64;
-                if r2.sqrt() > radius as f64 {
-                    continue;
-                }
-                window.push((
-                    dx,
-                    dy,
-                    (-0.5 * r2 / (sigma_space * sigma_space)).exp() as f32,
-                ));
-            }
-        }
-        // BORDER_REFLECT_101: -1 -> 1, n -> n - 2 (a 1-pixel axis maps to 0).
-        let reflect = |v: i64, n: i64| -> usize {
-            if n == 1 {
-                return 0;
-            }
-            let period = 2 * (n - 1);
-            let m = v.rem_euclid(period);
-            (if m >= n { period - m } else { m }) as usize
-        };
         let src = &image.as_raw()[..3 * w as usize * h as usize];
-        // Lanes of fixed-size arrays read best with indices.
-        #[allow(clippy::needless_range_loop)]
         let row = |y: usize, dst: &mut [u8]| {
             let y = y as i64;
             for x in 0..wi {
