@@ -113,14 +113,10 @@ macro_rules! with_topo_ref {
     };
 }
 
-/// Runs `$body` with `$t` bound to the concrete topology.
+/// Runs `$body` with `$t` bound to the concrete topology of a graph.
 macro_rules! with_topo {
     ($self:expr, $t:ident => $body:expr) => {
-        match &$self.topo {
-            Topo::Four($t) => $body,
-            Topo::Eight($t) => $body,
-            Topo::Six($t) => $body,
-        }
+        with_topo_ref!(&$self.topo, $t => $body)
     };
 }
 
@@ -263,13 +259,16 @@ impl<C: Capacity> GridGraph<C> {
     /// The padded index of an interior node.
     #[inline]
     fn padded_index(&self, x: u32, y: u32, z: u32) -> u32 {
+        self.padded_indexer()(x, y, z)
+    }
+
+    /// [`GridGraph::padded_index`] as a closure that holds no borrow of the
+    /// graph.
+    #[inline]
+    fn padded_indexer(&self) -> impl Fn(u32, u32, u32) -> u32 + Copy + use<C> {
         let [pw, ph, _] = self.padded;
-        let pz = if self.connectivity == GridConnectivity::Six {
-            z + 1
-        } else {
-            z
-        };
-        (x + 1) + pw * ((y + 1) + ph * pz)
+        let dz = u32::from(self.connectivity == GridConnectivity::Six);
+        move |x, y, z| (x + 1) + pw * ((y + 1) + ph * (z + dz))
     }
 
     fn padded_of(&self, node: NodeId) -> Result<u32> {
@@ -312,11 +311,12 @@ impl<C: Capacity> GridGraph<C> {
     }
 
     /// The padded index of every node, in node order (no division per node).
-    fn padded_indices(&self) -> impl Iterator<Item = u32> + '_ {
+    fn padded_indices(&self) -> impl Iterator<Item = u32> + use<C> {
         let [w, h, d] = self.dims;
+        let index = self.padded_indexer();
         (0..d).flat_map(move |z| {
             (0..h).flat_map(move |y| {
-                let row = self.padded_index(0, y, z);
+                let row = index(0, y, z);
                 row..row + w
             })
         })
@@ -338,8 +338,7 @@ impl<C: Capacity> GridGraph<C> {
                 value: caps.len() as f64,
             });
         }
-        let padded: Vec<u32> = self.padded_indices().collect();
-        for (&p, &(source, sink)) in padded.iter().zip(caps) {
+        for (p, &(source, sink)) in self.padded_indices().zip(caps) {
             self.core
                 .set_terminals(p, &mut self.terminals[p as usize], source, sink)?;
         }
