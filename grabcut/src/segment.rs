@@ -846,7 +846,8 @@ impl State {
         let (sb, sf) = self.statistics(k);
         self.bg = Gmm::fit(&sb, None, self.depth_fallback);
         self.fg = Gmm::fit(&sf, None, self.depth_fallback);
-        self.assign_own_side(p.data_term, None);
+        let scorers = self.scorers(p.data_term);
+        self.assign_own_side(&scorers, None);
         let (sb, sf) = self.statistics(k);
         self.bg = Gmm::fit(&sb, Some(&self.bg), self.depth_fallback);
         self.fg = Gmm::fit(&sf, Some(&self.fg), self.depth_fallback);
@@ -854,12 +855,8 @@ impl State {
 
     /// The component of every pixel outside `skip` (all pixels when `None`)
     /// under its own side's mixture; returns the sum of their region costs.
-    fn assign_own_side(&mut self, data_term: DataTerm, skip: Option<Rect>) -> f64 {
+    fn assign_own_side(&mut self, (bg, fg): &(Scorer, Scorer), skip: Option<Rect>) -> f64 {
         let (features, labels) = (&self.features, &self.labels);
-        let (bg, fg) = (
-            Scorer::new(&self.bg, data_term),
-            Scorer::new(&self.fg, data_term),
-        );
         let w = self.width as usize;
         let parts = crate::parallel::map_chunks_mut(&mut self.comp, |start, out| {
             let m = out.len();
@@ -887,6 +884,14 @@ impl State {
             e
         });
         parts.into_iter().sum()
+    }
+
+    /// Both mixtures prepared for batched scoring.
+    fn scorers(&self, data_term: DataTerm) -> (Scorer, Scorer) {
+        (
+            Scorer::new(&self.bg, data_term),
+            Scorer::new(&self.fg, data_term),
+        )
     }
 
     /// Sufficient statistics per (side, component), summed chunk by chunk in order.
@@ -1045,8 +1050,9 @@ impl State {
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for the box,
             //    and of the fixed label for the other pixels, under the current models.
-            let costs = self.box_costs(p.data_term, bbox);
-            let outside = self.assign_own_side(p.data_term, Some(bbox));
+            let scorers = self.scorers(p.data_term);
+            let costs = self.box_costs(&scorers, bbox);
+            let outside = self.assign_own_side(&scorers, Some(bbox));
             let unary_box = |labels: &[Label], width: usize| -> f64 {
                 costs
                     .iter()
@@ -1075,35 +1081,34 @@ impl State {
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
-            let tlinks = map_chunks(costs.len(), |a, b| {
-                (a..b)
-                    .map(|q| {
-                        let BoxCost { cb, cf, .. } = costs[q];
-                        let i = box_index(q, width);
-                        let (fs, ft) = folded[q];
-                        let (src, snk) = match labels[i] {
-                            Label::Background => (0.0, lambda),
-                            Label::Foreground => (lambda, 0.0),
-                            _ => {
-                                let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
-                                let m = cb.min(cf);
-                                // Source side = foreground: cutting source -> p (p
-                                // in the background) costs D_bg, p -> sink D_fg.
-                                if m.is_finite() {
-                                    (cb - m, cf - m)
-                                } else {
-                                    (0.0, 0.0)
-                                }
+            let mut tlinks = vec![(0i32, 0i32); costs.len()];
+            for_chunks_mut(&mut tlinks, |start, out| {
+                for (t, q) in out.iter_mut().zip(start..) {
+                    let BoxCost { cb, cf, .. } = costs[q];
+                    let i = box_index(q, width);
+                    let (fs, ft) = folded[q];
+                    let (src, snk) = match labels[i] {
+                        Label::Background => (0.0, lambda),
+                        Label::Foreground => (lambda, 0.0),
+                        _ => {
+                            let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                            let m = cb.min(cf);
+                            // Source side = foreground: cutting source -> p (p
+                            // in the background) costs D_bg, p -> sink D_fg.
+                            if m.is_finite() {
+                                (cb - m, cf - m)
+                            } else {
+                                (0.0, 0.0)
                             }
-                        };
-                        (
-                            ((src + ft) * CAPACITY_SCALE).round() as i32,
-                            ((snk + fs) * CAPACITY_SCALE).round() as i32,
-                        )
-                    })
-                    .collect::<Vec<_>>()
+                        }
+                    };
+                    *t = (
+                        ((src + ft) * CAPACITY_SCALE).round() as i32,
+                        ((snk + fs) * CAPACITY_SCALE).round() as i32,
+                    );
+                }
             });
-            graph.set_all_terminal_capacities(&tlinks.concat())?;
+            graph.set_all_terminal_capacities(&tlinks)?;
             graph.maxflow()?;
             let before = self.labels.clone();
             for (q, side) in graph.segments().enumerate() {
@@ -1158,11 +1163,7 @@ impl State {
     }
 
     /// Both labels' region costs and components for every box pixel.
-    fn box_costs(&self, data_term: DataTerm, bbox: Rect) -> Vec<BoxCost> {
-        let (bg, fg) = (
-            Scorer::new(&self.bg, data_term),
-            Scorer::new(&self.fg, data_term),
-        );
+    fn box_costs(&self, (bg, fg): &(Scorer, Scorer), bbox: Rect) -> Vec<BoxCost> {
         let (bw, width) = (bbox.width as usize, self.width as usize);
         let zero = BoxCost {
             cb: 0.0,
