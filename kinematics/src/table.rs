@@ -150,7 +150,8 @@ impl IkSolver {
         self.chain.check(seed)?;
         let t = checked_target(target)?;
         let kt = key(&t, self.mode, self.axis_weight);
-        let near = self.nearest(&kt);
+        let (near, len) = self.nearest(&kt);
+        let near = &near[..len];
         let seed_d = dist2(
             &key(&self.chain.fk_frame(seed), self.mode, self.axis_weight),
             &kt,
@@ -172,38 +173,38 @@ impl IkSolver {
 
     /// The [`CANDIDATES`] entries nearest `kt` (fewer in a smaller table), as
     /// (squared distance, index), nearest first; ties go to the lower index.
-    fn nearest(&self, kt: &[f32; KEY]) -> Vec<(f32, usize)> {
+    /// A fixed buffer and its length: no allocation per solve.
+    fn nearest(&self, kt: &[f32; KEY]) -> ([(f32, usize); CANDIDATES], usize) {
         const BLOCK: usize = 64;
         let m = self.keys[0].len();
-        let mut best: Vec<(f32, usize)> = Vec::with_capacity(CANDIDATES + 1);
+        let mut best = [(f32::INFINITY, usize::MAX); CANDIDATES];
+        let mut len = 0;
         let mut d = [0.0f32; BLOCK];
         for b0 in (0..m).step_by(BLOCK) {
-            let len = BLOCK.min(m - b0);
-            d[..len].fill(0.0);
+            let n = BLOCK.min(m - b0);
+            d[..n].fill(0.0);
             for (c, col) in self.keys.iter().enumerate() {
-                for (dl, &v) in d[..len].iter_mut().zip(&col[b0..b0 + len]) {
+                for (dl, &v) in d[..n].iter_mut().zip(&col[b0..b0 + n]) {
                     let e = v - kt[c];
                     *dl += e * e;
                 }
             }
-            // Most blocks hold no candidate: one vectorised minimum skips them.
-            let worst = if best.len() < CANDIDATES {
-                f32::INFINITY
-            } else {
-                best[CANDIDATES - 1].0
-            };
-            if d[..len].iter().fold(f32::INFINITY, |m, &v| m.min(v)) >= worst {
+            // Most blocks hold no candidate: one vectorised minimum skips them
+            // (the worst kept is infinite until the buffer is full).
+            let worst = best[CANDIDATES - 1].0;
+            if d[..n].iter().fold(f32::INFINITY, |m, &v| m.min(v)) >= worst {
                 continue;
             }
-            for (l, &dl) in d[..len].iter().enumerate() {
-                if best.len() < CANDIDATES || dl < best[best.len() - 1].0 {
-                    let at = best.partition_point(|c| c.0 <= dl);
-                    best.insert(at, (dl, b0 + l));
-                    best.truncate(CANDIDATES);
+            for (l, &dl) in d[..n].iter().enumerate() {
+                if len < CANDIDATES || dl < best[CANDIDATES - 1].0 {
+                    let at = best[..len].partition_point(|c| c.0 <= dl);
+                    best.copy_within(at..CANDIDATES - 1, at + 1);
+                    best[at] = (dl, b0 + l);
+                    len = (len + 1).min(CANDIDATES);
                 }
             }
         }
-        best
+        (best, len)
     }
 }
 
