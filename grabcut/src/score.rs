@@ -8,10 +8,10 @@
 //! compiler vectorises across pixels, and it replaces libm's `exp` and `ln` by
 //! branch-free polynomials that vectorise too.
 //!
-//! Precision: f32 carries ~7 digits; a cost is a few tens, and the largest ones
-//! that matter are clamped near 1000 (the t-link clamp), so the error stays below
-//! 1e-3 absolute, the resolution of the integer capacities, and costs are summed
-//! in f64. The tests bound the difference from the f64 reference.
+//! Precision: f32 carries ~7 digits and a cost is a few tens (the t-links clamp
+//! differences at 1000), so the error is far below 1e-3, the resolution of the
+//! integer capacities; costs are summed in f64. The test allows 1e-4 relative
+//! against the f64 reference (measured: at most 2.2e-7 relative).
 
 // Per-lane loops over fixed-size arrays read best with indices.
 #![allow(clippy::needless_range_loop)]

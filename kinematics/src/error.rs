@@ -48,7 +48,7 @@ pub enum Error {
         position_error: f64,
         /// Its orientation error.
         orientation_error: f64,
-        /// Restarts tried.
+        /// Attempts tried after the first.
         restarts: usize,
     },
     /// A malformed arm.json.

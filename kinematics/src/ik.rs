@@ -97,7 +97,8 @@ pub struct IkSolution {
     pub q: Vec<f64>,
     /// Steps taken in the successful attempt.
     pub iterations: usize,
-    /// Restarts needed (0: the seed's attempt succeeded).
+    /// Attempts before the one that succeeded (0: the first: the seed's with
+    /// [`SerialChain::ik`], the nearest start with [`crate::IkSolver`]).
     pub restarts: usize,
     /// Final position error, metres.
     pub position_error: f64,
