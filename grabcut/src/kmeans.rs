@@ -104,11 +104,13 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
             break;
         }
     }
-    // Final assignment, then drop empty clusters (relabelled densely).
-    assign(&mut labels, &centres);
+    // Final assignment, then drop empty clusters (relabelled densely); its
+    // sums give the clusters' sizes.
     let mut count = vec![0usize; centres.len()];
-    for &l in &labels {
-        count[l as usize] += 1;
+    for part in assign(&mut labels, &centres) {
+        for (c, pn) in count.iter_mut().zip(&part.n) {
+            *c += pn;
+        }
     }
     let mut remap = vec![0u8; centres.len()];
     let mut next = 0u8;
