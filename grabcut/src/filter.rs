@@ -211,26 +211,11 @@ mod tests {
 
     /// The direct per-pixel form of the filter (the implementation before the
     /// planes): the planar one must give the same bytes.
-    fn reference<C>(
-        image: &ImageBuffer<Rgb<u8>, C>,
-        d: i32,
-        sigma_color: f64,
-        sigma_space: f64,
-    ) -> Result<RgbImage>
-    where
-        C: Deref<Target = [u8]>,
-    {
-        let Kernel {
-            radius,
-            color_lut,
-            window,
-        } = Kernel::new(d, sigma_color, sigma_space)?;
+    fn reference(image: &RgbImage, kernel: &Kernel) -> RgbImage {
+        let (radius, color_lut, window) = (kernel.radius, &kernel.color_lut, &kernel.window);
         let (w, h) = image.dimensions();
         let (wi, hi) = (i64::from(w), i64::from(h));
         let mut out = RgbImage::new(w, h);
-        if w == 0 || h == 0 {
-            return Ok(out);
-        }
         let src = &image.as_raw()[..3 * w as usize * h as usize];
         let row = |y: usize, dst: &mut [u8]| {
             let y = y as i64;
@@ -243,7 +228,7 @@ mod tests {
                 );
                 let (mut sr, mut sg, mut sb, mut sw) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
                 let interior = x >= radius && y >= radius && x + radius < wi && y + radius < hi;
-                for &(dx, dy, ws) in &window {
+                for &(dx, dy, ws) in window {
                     let j = if interior {
                         3 * ((y + dy) * wi + x + dx) as usize
                     } else {
@@ -271,7 +256,7 @@ mod tests {
         out.chunks_mut(stride)
             .enumerate()
             .for_each(|(y, d)| row(y, d));
-        Ok(out)
+        out
     }
 
     #[test]
@@ -301,7 +286,7 @@ mod tests {
             });
             let (a, b) = (
                 bilateral_filter(&img, d, sc, ss).unwrap(),
-                reference(&img, d, sc, ss).unwrap(),
+                reference(&img, &Kernel::new(d, sc, ss).unwrap()),
             );
             assert_eq!(a, b, "{w}x{h} d={d}");
         }
