@@ -343,8 +343,9 @@ impl<C: Capacity> Core<C> {
     }
 
     /// Takes back nodes `from..to` from a solved `part` made at `lo`, their trees
-    /// and their arcs' residuals except where `keep(arc)` (the arcs the part had
-    /// closed: no flow went through them); adds the part's flow.
+    /// and their arcs' residuals except `kept` ones (the arcs the part had
+    /// closed: no flow went through them, so the whole graph's residual stands);
+    /// adds the part's flow.
     ///
     /// # Errors
     /// [`Error::Overflow`] if the total flow does not fit.
@@ -354,7 +355,7 @@ impl<C: Capacity> Core<C> {
         lo: usize,
         (from, to): (usize, usize),
         k: usize,
-        keep: impl Fn(u32) -> bool,
+        kept: impl Iterator<Item = u32>,
     ) -> Result<()> {
         let shift = (lo * k) as u32;
         for i in from..to {
@@ -365,10 +366,10 @@ impl<C: Capacity> Core<C> {
             n.next = NONE;
             self.nodes[i] = n;
         }
-        for a in from * k..to * k {
-            if !keep(a as u32) {
-                self.rcap[a] = part.rcap[a - lo * k];
-            }
+        let saved: Vec<(u32, C)> = kept.map(|a| (a, self.rcap[a as usize])).collect();
+        self.rcap[from * k..to * k].copy_from_slice(&part.rcap[(from - lo) * k..(to - lo) * k]);
+        for (a, r) in saved {
+            self.rcap[a as usize] = r;
         }
         self.time = self.time.max(part.time);
         self.flow = C::flow_sum(self.flow, part.flow).ok_or(Error::Overflow {

@@ -477,9 +477,7 @@ impl<C: Capacity> GridGraph<C> {
                 part.keep_mark(local(i as usize));
             }
             let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
-            let edges =
-                (from..(from + layer).min(to)).chain(to.saturating_sub(layer).max(from)..to);
-            for i in edges {
+            for i in border_nodes(from, to, layer) {
                 for a in (i * k) as u32..((i + 1) * k) as u32 {
                     if outside(with_topo_ref!(topo, t => t.head(a))) {
                         part.close_arc(a - (lo * k) as u32);
@@ -496,12 +494,15 @@ impl<C: Capacity> GridGraph<C> {
             with_topo_ref!(topo, t => part.solve(t, reuse)).map(|_| part)
         });
         for (part, &(lo, _, from, to)) in parts.into_iter().zip(&bands) {
+            // The arcs the band closed leave its first or last layer.
             let topo = &self.topo;
-            let keep = |a: u32| {
-                let h = with_topo_ref!(topo, t => t.head(a)) as usize;
-                h < from || h >= to
-            };
-            self.core.absorb(&part?, lo, (from, to), k, keep)?;
+            let kept = border_nodes(from, to, layer)
+                .flat_map(|i| (i * k) as u32..((i + 1) * k) as u32)
+                .filter(|&a| {
+                    let h = with_topo_ref!(topo, t => t.head(a)) as usize;
+                    h < from || h >= to
+                });
+            self.core.absorb(&part?, lo, (from, to), k, kept)?;
         }
         self.core.set_solved();
         self.core.reset_queue();
@@ -513,6 +514,12 @@ impl<C: Capacity> GridGraph<C> {
         let core = &mut self.core;
         with_topo!(self, t => core.solve(t, true))
     }
+}
+
+/// The first and last layer of the band `from..to` (`layer` nodes each): the
+/// nodes with arcs leaving the band.
+fn border_nodes(from: usize, to: usize, layer: usize) -> impl Iterator<Item = usize> {
+    (from..(from + layer).min(to)).chain(to.saturating_sub(layer).max(from)..to)
 }
 
 impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
