@@ -12,6 +12,7 @@ mod score;
 mod segment;
 mod simd;
 mod support;
+mod weights;
 
 pub use error::{Error, Result};
 pub use filter::bilateral_filter;

@@ -2,6 +2,8 @@
 //! thread count) and per-chunk results are combined in chunk order, so the
 //! output is the same with 1, 2 or any number of threads, and without rayon.
 
+use crate::segment::Rect;
+
 /// Chunk length in pixels.
 pub(crate) const CHUNK: usize = 8192;
 
@@ -85,4 +87,26 @@ where
     {
         items.iter().map(f).collect()
     }
+}
+
+/// The runs of `a..b` (indices into a row-major image `w` wide) that stay in
+/// one row and outside `skip`.
+pub(crate) fn row_runs(
+    a: usize,
+    b: usize,
+    w: usize,
+    skip: Option<Rect>,
+) -> impl Iterator<Item = (usize, usize)> {
+    (a / w..b.div_ceil(w)).flat_map(move |y| {
+        let (r0, r1) = ((y * w).max(a), ((y + 1) * w).min(b));
+        let cut = skip.filter(|s| y >= s.y as usize && y < (s.y + s.height) as usize);
+        let pieces = match cut {
+            Some(s) => {
+                let (x0, x1) = (y * w + s.x as usize, y * w + (s.x + s.width) as usize);
+                [(r0, r1.min(x0)), (r0.max(x1), r1)]
+            }
+            None => [(r0, r1), (r1, r1)],
+        };
+        pieces.into_iter().filter(|&(p, q)| p < q)
+    })
 }

@@ -43,10 +43,11 @@ use crate::error::{Error, Result};
 use crate::feature::{Feature, has_depth};
 use crate::gmm::{Gmm, Stats};
 use crate::kmeans::{KMeansParams, kmeans};
-use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, NodeId, Segment};
-use crate::parallel::{for_chunks_mut, map_chunks};
+use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, Segment};
+use crate::parallel::{for_chunks_mut, map_chunks, row_runs};
 use crate::score::Scorer;
 use crate::support::{fit_support_plane, neighbourhood};
+use crate::weights::{Weights, forward_steps, step};
 
 /// Energies are turned into i32 capacities at this many units per energy unit.
 pub const CAPACITY_SCALE: f64 = 1000.0;
@@ -554,16 +555,6 @@ fn initial_labels(init: Init<'_>, width: u32, height: u32) -> Result<Vec<Label>>
     }
 }
 
-/// Neighbour steps `(dx, dy, 1/distance)`: the "forward" half of the
-/// neighbourhood; each unordered pair appears once.
-fn forward_steps(n: Neighbourhood) -> &'static [(i64, i64, f64)] {
-    const S: f64 = std::f64::consts::FRAC_1_SQRT_2;
-    match n {
-        Neighbourhood::Four => &[(1, 0, 1.0), (0, 1, 1.0)],
-        Neighbourhood::Eight => &[(1, 0, 1.0), (0, 1, 1.0), (1, 1, S), (-1, 1, S)],
-    }
-}
-
 /// Grid direction index of a forward step in [`GridConnectivity`]'s order.
 fn grid_dir(dx: i64, dy: i64) -> usize {
     match (dx, dy) {
@@ -574,159 +565,12 @@ fn grid_dir(dx: i64, dy: i64) -> usize {
     }
 }
 
-/// Squared feature difference for the boundary term.
-#[inline]
-fn pair_dist2(a: &Feature, b: &Feature, use_depth: bool) -> f64 {
-    let mut s = 0.0;
-    for c in 0..3 {
-        let d = f64::from(a[c]) - f64::from(b[c]);
-        s += d * d;
-    }
-    if use_depth && has_depth(a) && has_depth(b) {
-        let d = f64::from(a[3]) - f64::from(b[3]);
-        s += d * d;
-    }
-    s
-}
-
-/// The runs of `a..b` (indices into a row-major image `w` wide) that stay in
-/// one row and outside `skip`.
-fn row_runs(
-    a: usize,
-    b: usize,
-    w: usize,
-    skip: Option<Rect>,
-) -> impl Iterator<Item = (usize, usize)> {
-    (a / w..b.div_ceil(w)).flat_map(move |y| {
-        let (r0, r1) = ((y * w).max(a), ((y + 1) * w).min(b));
-        let cut = skip.filter(|s| y >= s.y as usize && y < (s.y + s.height) as usize);
-        let pieces = match cut {
-            Some(s) => {
-                let (x0, x1) = (y * w + s.x as usize, y * w + (s.x + s.width) as usize);
-                [(r0, r1.min(x0)), (r0.max(x1), r1)]
-            }
-            None => [(r0, r1), (r1, r1)],
-        };
-        pieces.into_iter().filter(|&(p, q)| p < q)
-    })
-}
-
 /// `b` grown by one pixel on every side, within the image.
 fn grown_by_one(b: Rect, width: u32, height: u32) -> Rect {
     let (x0, y0) = (b.x.saturating_sub(1), b.y.saturating_sub(1));
     let x1 = (b.x + b.width + 1).min(width);
     let y1 = (b.y + b.height + 1).min(height);
     Rect::new(x0, y0, x1 - x0, y1 - y0)
-}
-
-/// The boundary weights of Eq. 4, `gamma / dist * exp(-beta ||z_m - z_n||^2)`,
-/// with beta from the whole image (Eq. 5). Only the pairs starting in `region`
-/// (the free box grown by a pixel, which holds every pair with a pixel in the
-/// box) are computed up front, in parallel: the graph and every iteration's
-/// energy use them. Any other pair's weight is computed when asked: the energy
-/// needs it only where the two fixed labels differ.
-struct Weights {
-    beta: f64,
-    gamma: f64,
-    depth_pairs: bool,
-    steps: &'static [(i64, i64, f64)],
-    width: usize,
-    height: usize,
-    region: Rect,
-    /// Per pixel of `region` (row-major) and forward step; 0 past the border.
-    stored: Vec<[f64; 4]>,
-}
-
-impl Weights {
-    fn new(
-        features: &[Feature],
-        width: u32,
-        height: u32,
-        p: &GrabCutParams,
-        use_depth: bool,
-        region: Option<Rect>,
-    ) -> Self {
-        let steps = forward_steps(p.neighbourhood);
-        let depth_pairs = use_depth && p.depth_in_boundary;
-        let (w, h) = (width as usize, height as usize);
-        // Eq. 5: the mean squared difference over every forward pair, summed
-        // chunk by chunk in order.
-        let parts = map_chunks(w * h, |a, b| {
-            let (mut sum, mut count) = (0.0f64, 0u64);
-            for i in a..b {
-                let (x, y) = ((i % w) as i64, (i / w) as i64);
-                for &(dx, dy, _) in steps {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx >= 0 && (nx as usize) < w && (ny as usize) < h {
-                        let j = ny as usize * w + nx as usize;
-                        sum += pair_dist2(&features[i], &features[j], depth_pairs);
-                        count += 1;
-                    }
-                }
-            }
-            (sum, count)
-        });
-        let (sum, count) = parts
-            .into_iter()
-            .fold((0.0, 0u64), |(s, c), (ps, pc)| (s + ps, c + pc));
-        let beta = if sum > f64::EPSILON && count > 0 {
-            1.0 / (2.0 * sum / count as f64)
-        } else {
-            0.0
-        };
-        let mut weights = Self {
-            beta,
-            gamma: p.gamma,
-            depth_pairs,
-            steps,
-            width: w,
-            height: h,
-            region: region.unwrap_or(Rect::new(0, 0, 0, 0)),
-            stored: Vec::new(),
-        };
-        let r = weights.region;
-        let mut stored = vec![[0.0; 4]; r.width as usize * r.height as usize];
-        for_chunks_mut(&mut stored, |start, out| {
-            for (o, q) in out.iter_mut().zip(start..) {
-                let (x, y) = (
-                    r.x as usize + q % r.width as usize,
-                    r.y as usize + q / r.width as usize,
-                );
-                for (s, v) in o.iter_mut().enumerate().take(steps.len()) {
-                    *v = weights.compute(features, y * w + x, s);
-                }
-            }
-        });
-        weights.stored = stored;
-        weights
-    }
-
-    /// The weight of the pair (pixel `i`, its neighbour along forward step `s`);
-    /// 0 if the neighbour is outside the image.
-    fn compute(&self, features: &[Feature], i: usize, s: usize) -> f64 {
-        let (dx, dy, inv_dist) = self.steps[s];
-        let (x, y) = ((i % self.width) as i64, (i / self.width) as i64);
-        let (nx, ny) = (x + dx, y + dy);
-        if nx < 0 || nx as usize >= self.width || ny as usize >= self.height {
-            return 0.0;
-        }
-        let j = ny as usize * self.width + nx as usize;
-        let d = pair_dist2(&features[i], &features[j], self.depth_pairs);
-        self.gamma * inv_dist * (-self.beta * d).exp()
-    }
-
-    /// The weight of the pair (pixel `i`, its neighbour along forward step `s`).
-    #[inline]
-    fn of(&self, features: &[Feature], i: usize, s: usize) -> f64 {
-        let r = &self.region;
-        let (x, y) = (i % self.width, i / self.width);
-        let (rx, ry) = (x.wrapping_sub(r.x as usize), y.wrapping_sub(r.y as usize));
-        if rx < r.width as usize && ry < r.height as usize {
-            self.stored[ry * r.width as usize + rx][s]
-        } else {
-            self.compute(features, i, s)
-        }
-    }
 }
 
 /// Region costs of both labels, and their best components, for a box pixel.
@@ -932,32 +776,32 @@ impl State {
     /// Boundary energy of the pairs with at least one pixel in `b` (Eq. 4).
     fn boundary_in_box(&self, p: &GrabCutParams, b: Rect) -> f64 {
         let steps = forward_steps(p.neighbourhood);
-        let (w, h) = (i64::from(self.width), i64::from(self.height));
-        let (x0, y0) = (i64::from(b.x), i64::from(b.y));
-        let (x1, y1) = (x0 + i64::from(b.width) - 1, y0 + i64::from(b.height) - 1);
-        let inside = |x: i64, y: i64| x >= x0 && x <= x1 && y >= y0 && y <= y1;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (x0, y0) = (b.x as usize, b.y as usize);
+        let (bw, bh) = (b.width as usize, b.height as usize);
+        let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
         // Forward steps reach one row down and one column either side: the rows
         // from y0 - 1 and the columns x0 - 1 ..= x1 + 1 hold every such pair.
-        let first_row = (y0 - 1).max(0);
-        let parts = map_chunks((y1 - first_row + 1) as usize, |a, bnd| {
-            let mut e = 0.0;
-            for y in first_row + a as i64..first_row + bnd as i64 {
-                for x in (x0 - 1).max(0)..=(x1 + 1).min(w - 1) {
-                    let i = (y * w + x) as usize;
-                    let fi = self.labels[i].is_foreground();
+        let first_row = y0.saturating_sub(1);
+        let cols = x0.saturating_sub(1)..(x0 + bw + 1).min(w);
+        let parts = map_chunks(y0 + bh - first_row, |a, e| {
+            let mut sum = 0.0;
+            for y in first_row + a..first_row + e {
+                for x in cols.clone() {
+                    let fi = self.labels[y * w + x].is_foreground();
                     for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-                        let (nx, ny) = (x + dx, y + dy);
-                        if nx < 0 || nx >= w || ny >= h || !(inside(x, y) || inside(nx, ny)) {
+                        let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
                             continue;
-                        }
-                        let j = (ny * w + nx) as usize;
-                        if fi != self.labels[j].is_foreground() {
-                            e += self.weights.of(&self.features, i, s);
+                        };
+                        if (inside(x, y) || inside(nx, ny))
+                            && fi != self.labels[ny * w + nx].is_foreground()
+                        {
+                            sum += self.weights.of(&self.features, x, y, s);
                         }
                     }
                 }
             }
-            e
+            sum
         });
         parts.into_iter().sum()
     }
@@ -970,63 +814,57 @@ impl State {
     /// The graph over the box of free pixels, with its n-links; hard neighbours
     /// outside the box folded into t-link constants.
     fn build_graph(&mut self, p: &GrabCutParams) -> Result<()> {
-        let (w, h) = (self.width, self.height);
-        let Some(bbox) = free_bbox(&self.labels, w, h) else {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let Some(bbox) = free_bbox(&self.labels, self.width, self.height) else {
             return Ok(()); // nothing to decide
         };
-        let (x0, y0) = (bbox.x, bbox.y);
-        let (x1, y1) = (bbox.x + bbox.width - 1, bbox.y + bbox.height - 1);
+        let (x0, y0) = (bbox.x as usize, bbox.y as usize);
+        let (bw, bh) = (bbox.width as usize, bbox.height as usize);
         let conn = match p.neighbourhood {
             Neighbourhood::Four => GridConnectivity::Four,
             Neighbourhood::Eight => GridConnectivity::Eight,
         };
         let mut g = GridGraph::<i32>::new_2d(bbox.width, bbox.height, conn)?;
-        let mut folded = vec![(0.0f64, 0.0f64); bbox.width as usize * bbox.height as usize];
-        let inside = |x: i64, y: i64| {
-            x >= i64::from(x0) && x <= i64::from(x1) && y >= i64::from(y0) && y <= i64::from(y1)
-        };
         let steps = forward_steps(p.neighbourhood);
+        let mut caps = vec![vec![0i32; bw * bh]; steps.len()];
+        let mut folded = vec![(0.0f64, 0.0f64); bw * bh];
+        let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
         // Forward steps reach one row down and one column either side: these
         // rows and columns hold every pair with a pixel in the box.
-        let rows = (i64::from(y0) - 1).max(0)..=i64::from(y1);
-        let cols = (i64::from(x0) - 1).max(0)..=(i64::from(x1) + 1).min(i64::from(w) - 1);
-        for y in rows {
-            for x in cols.clone() {
-                let i = (y * i64::from(w) + x) as usize;
+        for y in y0.saturating_sub(1)..y0 + bh {
+            for x in x0.saturating_sub(1)..(x0 + bw + 1).min(w) {
+                let wq = self.weights.at(x, y);
                 for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx < 0 || nx >= i64::from(w) || ny >= i64::from(h) {
+                    let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
                         continue;
-                    }
-                    let j = (ny * i64::from(w) + nx) as usize;
-                    let wt = self.weights.of(&self.features, i, s);
+                    };
+                    let wt = wq[s];
                     match (inside(x, y), inside(nx, ny)) {
                         (true, true) => {
-                            let node = NodeId::new(
-                                ((y - i64::from(y0)) * i64::from(bbox.width) + (x - i64::from(x0)))
-                                    as u32,
-                            );
-                            let c = (wt * CAPACITY_SCALE).round() as i32;
-                            g.set_neighbor_capacities(node, grid_dir(dx, dy), c, c)?;
+                            caps[s][(y - y0) * bw + x - x0] = (wt * CAPACITY_SCALE).round() as i32;
                         }
                         (true, false) | (false, true) => {
                             // The outside pixel is hard: cutting the pair costs wt
                             // exactly when the box pixel takes the other label.
-                            let (bx, by, other) =
-                                if inside(x, y) { (x, y, j) } else { (nx, ny, i) };
-                            let b = ((by - i64::from(y0)) * i64::from(bbox.width)
-                                + (bx - i64::from(x0)))
-                                as usize;
-                            if self.labels[other].is_foreground() {
-                                folded[b].1 += wt; // box pixel on the sink side pays
+                            let ((bx, by), other) = if inside(x, y) {
+                                ((x, y), ny * w + nx)
                             } else {
-                                folded[b].0 += wt; // box pixel on the source side pays
+                                ((nx, ny), y * w + x)
+                            };
+                            let f = &mut folded[(by - y0) * bw + bx - x0];
+                            if self.labels[other].is_foreground() {
+                                f.1 += wt; // box pixel on the sink side pays
+                            } else {
+                                f.0 += wt; // box pixel on the source side pays
                             }
                         }
                         (false, false) => {}
                     }
                 }
             }
+        }
+        for (c, &(dx, dy, _)) in caps.iter().zip(steps) {
+            g.set_all_neighbor_capacities(grid_dir(dx, dy), c)?;
         }
         self.bbox = Some(bbox);
         self.folded = folded;
@@ -1043,9 +881,15 @@ impl State {
         // Pairs away from the box never change: their boundary energy is a constant.
         self.boundary_const = 0.0;
         self.boundary_const = self.boundary_energy(p) - self.boundary_in_box(p, bbox);
-        let bw = bbox.width as usize;
-        let box_index =
-            |q: usize, width: usize| (bbox.y as usize + q / bw) * width + bbox.x as usize + q % bw;
+        let (bw, width) = (bbox.width as usize, self.width as usize);
+        // The image index of box pixel q's row start, and of box row r.
+        let row_of = |r: usize| (bbox.y as usize + r) * width + bbox.x as usize;
+        // The box's rows, as ranges of box pixels and of image pixels.
+        let rows = move || {
+            (0..bbox.height as usize)
+                .map(move |r| (r * bw..(r + 1) * bw, row_of(r)..row_of(r) + bw))
+        };
+        let mut boundary = self.boundary(p);
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for the box,
@@ -1053,21 +897,18 @@ impl State {
             let scorers = self.scorers(p.data_term);
             let costs = self.box_costs(&scorers, bbox);
             let outside = self.assign_own_side(&scorers, Some(bbox));
-            let unary_box = |labels: &[Label], width: usize| -> f64 {
-                costs
-                    .iter()
-                    .enumerate()
-                    .map(|(q, c)| {
-                        if labels[box_index(q, width)].is_foreground() {
-                            c.cf
-                        } else {
-                            c.cb
-                        }
+            let unary_box = |labels: &[Label]| -> f64 {
+                rows()
+                    .map(|(q, i)| {
+                        costs[q]
+                            .iter()
+                            .zip(&labels[i])
+                            .map(|(c, l)| if l.is_foreground() { c.cf } else { c.cb })
+                            .sum::<f64>()
                     })
                     .sum::<f64>()
             };
-            let width = self.width as usize;
-            let e_before = outside + unary_box(&self.labels, width) + self.boundary(p);
+            let e_before = outside + unary_box(&self.labels) + boundary;
             if let Some((e_last, bg, fg)) = &last
                 && e_before > *e_last
             {
@@ -1083,48 +924,57 @@ impl State {
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
             let mut tlinks = vec![(0i32, 0i32); costs.len()];
             for_chunks_mut(&mut tlinks, |start, out| {
-                for (t, q) in out.iter_mut().zip(start..) {
-                    let BoxCost { cb, cf, .. } = costs[q];
-                    let i = box_index(q, width);
-                    let (fs, ft) = folded[q];
-                    let (src, snk) = match labels[i] {
-                        Label::Background => (0.0, lambda),
-                        Label::Foreground => (lambda, 0.0),
-                        _ => {
-                            let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
-                            let m = cb.min(cf);
-                            // Source side = foreground: cutting source -> p (p
-                            // in the background) costs D_bg, p -> sink D_fg.
-                            if m.is_finite() {
-                                (cb - m, cf - m)
-                            } else {
-                                (0.0, 0.0)
+                for (q0, q1) in row_runs(start, start + out.len(), bw, None) {
+                    let i0 = row_of(q0 / bw) + q0 % bw;
+                    let run = out[q0 - start..q1 - start].iter_mut();
+                    let inputs = costs[q0..q1].iter().zip(&folded[q0..q1]);
+                    for ((t, (c, &(fs, ft))), l) in run.zip(inputs).zip(&labels[i0..]) {
+                        let BoxCost { cb, cf, .. } = *c;
+                        let (src, snk) = match *l {
+                            Label::Background => (0.0, lambda),
+                            Label::Foreground => (lambda, 0.0),
+                            _ => {
+                                let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                                let m = cb.min(cf);
+                                // Source side = foreground: cutting source -> p (p
+                                // in the background) costs D_bg, p -> sink D_fg.
+                                if m.is_finite() {
+                                    (cb - m, cf - m)
+                                } else {
+                                    (0.0, 0.0)
+                                }
                             }
-                        }
-                    };
-                    *t = (
-                        ((src + ft) * CAPACITY_SCALE).round() as i32,
-                        ((snk + fs) * CAPACITY_SCALE).round() as i32,
-                    );
+                        };
+                        *t = (
+                            ((src + ft) * CAPACITY_SCALE).round() as i32,
+                            ((snk + fs) * CAPACITY_SCALE).round() as i32,
+                        );
+                    }
                 }
             });
             graph.set_all_terminal_capacities(&tlinks)?;
             graph.maxflow()?;
             let before = self.labels.clone();
-            for (q, side) in graph.segments().enumerate() {
-                let i = box_index(q, width);
-                if self.labels[i].is_free() {
-                    self.labels[i] = match side {
-                        Segment::Sink => Label::ProbablyBackground,
-                        Segment::Source => Label::ProbablyForeground,
-                    };
+            {
+                let mut sides = graph.segments();
+                for (_, i) in rows() {
+                    for (l, side) in self.labels[i].iter_mut().zip(sides.by_ref()) {
+                        if l.is_free() {
+                            *l = match side {
+                                Segment::Sink => Label::ProbablyBackground,
+                                Segment::Source => Label::ProbablyForeground,
+                            };
+                        }
+                    }
                 }
             }
-            let mut e = outside + unary_box(&self.labels, width) + self.boundary(p);
+            let boundary_before = boundary;
+            boundary = self.boundary(p);
+            let mut e = outside + unary_box(&self.labels) + boundary;
             if e > e_before {
                 // The integer cut missed the exact optimum: keep the old labels.
                 self.labels.copy_from_slice(&before);
-                e = e_before;
+                (e, boundary) = (e_before, boundary_before);
             }
             self.energies.push(e);
             let n_fg = self.labels.iter().filter(|l| l.is_foreground()).count();
@@ -1139,13 +989,11 @@ impl State {
             }
             // 3. Assignment (box pixels: the components found above with these
             //    same models) and refit.
-            for (q, c) in costs.iter().enumerate() {
-                let i = box_index(q, width);
-                self.comp[i] = if self.labels[i].is_foreground() {
-                    c.kf
-                } else {
-                    c.kb
-                };
+            for (q, i) in rows() {
+                let (labels, comp) = (&self.labels[i.clone()], &mut self.comp[i]);
+                for ((k, l), c) in comp.iter_mut().zip(labels).zip(&costs[q]) {
+                    *k = if l.is_foreground() { c.kf } else { c.kb };
+                }
             }
             let (sb, sf) = self.statistics(k);
             let keep = p.data_term == DataTerm::BestComponent;

@@ -258,6 +258,54 @@ proptest! {
         prop_assert_eq!(f2, reference_maxflow(&s));
         prop_assert_eq!(cut_capacity(&grid, &s), f2);
     }
+
+    #[test]
+    fn bulk_edge_setter_equals_the_per_node_one(
+        w in 1u32..6, h in 1u32..6, d in 1u32..4, conn in 0usize..3, seed in any::<u64>(),
+    ) {
+        let conn = [GridConnectivity::Four, GridConnectivity::Eight, GridConnectivity::Six][conn];
+        let make = || if conn == GridConnectivity::Six {
+            GridGraph::<i32>::new_3d(w, h, d).unwrap()
+        } else {
+            GridGraph::<i32>::new_2d(w, h, conn).unwrap()
+        };
+        let (mut bulk, mut single) = (make(), make());
+        let n = bulk.node_count();
+        let mut r = seed | 1;
+        let mut next = move |m: u64| { r ^= r << 13; r ^= r >> 7; r ^= r << 17; (r % (m + 1)) as i32 };
+        // Round 0 before any solve, round 1 after one (flow kept where it fits).
+        for _round in 0..2 {
+            for i in 0..n as u32 {
+                let (a, b) = (next(40), next(40));
+                bulk.set_terminal_capacities(NodeId::new(i), a, b).unwrap();
+                single.set_terminal_capacities(NodeId::new(i), a, b).unwrap();
+            }
+            for dir in 0..conn.directions().len() {
+                let caps: Vec<i32> = (0..n).map(|_| next(20)).collect();
+                bulk.set_all_neighbor_capacities(dir, &caps).unwrap();
+                for (i, &c) in caps.iter().enumerate() {
+                    let node = NodeId::new(i as u32);
+                    match single.set_neighbor_capacities(node, dir, c, c) {
+                        Ok(()) | Err(grabcut::Error::OutsideGrid { .. }) => {}
+                        Err(e) => panic!("{e}"),
+                    }
+                }
+            }
+            for i in 0..n as u32 {
+                for dir in 0..conn.directions().len() {
+                    let node = NodeId::new(i);
+                    prop_assert_eq!(
+                        bulk.neighbor_capacities(node, dir).ok(),
+                        single.neighbor_capacities(node, dir).ok()
+                    );
+                }
+            }
+            prop_assert_eq!(bulk.maxflow().unwrap(), single.maxflow().unwrap());
+        }
+        prop_assert!(bulk.set_all_neighbor_capacities(0, &[1]).is_err() || n == 1);
+        prop_assert!(bulk.set_all_neighbor_capacities(9, &vec![1; n]).is_err());
+        prop_assert!(bulk.set_all_neighbor_capacities(0, &vec![-1; n]).is_err() || w == 1);
+    }
 }
 
 #[test]

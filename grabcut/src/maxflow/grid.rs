@@ -293,6 +293,60 @@ impl<C: Capacity> GridGraph<C> {
     ) -> Result<()> {
         let a = self.arc_of(node, dir)?;
         check_edge_pair(cap, rev_cap, "a grid edge")?;
+        self.set_arc_pair(a, cap, rev_cap)
+    }
+
+    /// Sets the edges in direction `dir` of every node at once, in node order:
+    /// `caps` holds one capacity per node, used both ways (towards the
+    /// neighbour and back); entries of nodes whose neighbour in `dir` is off
+    /// the grid are ignored. The same as calling
+    /// [`GridGraph::set_neighbor_capacities`] node by node with `(c, c)`,
+    /// without its per-node index arithmetic (GrabCut's n-links).
+    ///
+    /// # Errors
+    /// [`Error::NoSuchDirection`]; [`Error::InvalidParameter`] if `caps` is not
+    /// one per node; [`Error::InvalidCapacity`] or [`Error::Overflow`] as
+    /// [`GridGraph::set_neighbor_capacities`] (nodes before the failing one
+    /// keep their new capacities).
+    pub fn set_all_neighbor_capacities(&mut self, dir: usize, caps: &[C]) -> Result<()> {
+        let dirs = self.connectivity.directions();
+        let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
+            direction: dir,
+            neighbours: dirs.len(),
+        })?;
+        if caps.len() != self.node_count() {
+            return Err(Error::InvalidParameter {
+                name: "edge capacities (one per node)",
+                value: caps.len() as f64,
+            });
+        }
+        let [w, h, d] = self.dims.map(i64::from);
+        let k = dirs.len() as u32;
+        let index = self.padded_indexer();
+        let mut caps = caps.iter();
+        for z in 0..d {
+            let z_in = (0..d).contains(&(z + dz));
+            for y in 0..h {
+                let row = index(0, y as u32, z as u32);
+                let y_in = z_in && (0..h).contains(&(y + dy));
+                // The columns whose neighbour along x stays on the grid.
+                let (x0, x1) = ((-dx).max(0), w - dx.max(0));
+                for (x, &c) in (0..w).zip(caps.by_ref()) {
+                    if !y_in || x < x0 || x >= x1 {
+                        continue;
+                    }
+                    check_edge_pair(c, c, "a grid edge")?;
+                    let a = (row + x as u32) * k + dir as u32;
+                    self.set_arc_pair(a, c, c)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets arc `a` to `cap` and its sister to `rev_cap` (checked by the
+    /// caller), keeping the flow after a solve.
+    fn set_arc_pair(&mut self, a: u32, cap: C, rev_cap: C) -> Result<()> {
         let s = with_topo!(self, t => t.sister(a));
         if self.core.solves == 0 {
             self.core.rcap[a as usize] = cap;
