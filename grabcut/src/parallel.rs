@@ -71,21 +71,21 @@ where
     }
 }
 
-/// `f(item)` for each item, results in item order.
-pub(crate) fn map_each<T, R, F>(items: &[T], f: F) -> Vec<R>
+/// `f(item)` for each item, mutably, results in item order.
+pub(crate) fn map_each_mut<T, R, F>(items: &mut [T], f: F) -> Vec<R>
 where
-    T: Sync,
+    T: Send,
     R: Send,
-    F: Fn(&T) -> R + Sync + Send,
+    F: Fn(&mut T) -> R + Sync + Send,
 {
     #[cfg(feature = "rayon")]
     {
         use rayon::prelude::*;
-        items.par_iter().map(f).collect()
+        items.par_iter_mut().map(f).collect()
     }
     #[cfg(not(feature = "rayon"))]
     {
-        items.iter().map(f).collect()
+        items.iter_mut().map(f).collect()
     }
 }
 

@@ -287,29 +287,30 @@ impl<C: Capacity> Core<C> {
 
     // ----- solving in parts (grids) -----
 
-    /// A core of its own for nodes `lo..hi` (and their `k` arcs each), as they
-    /// are now: arc `a` of this core is arc `a - lo * k` of the part. Its flow
-    /// starts at zero; the part may be solved alone once its arcs leaving
-    /// `lo..hi` are closed ([`Core::close_arc`]).
-    pub(crate) fn part(&self, lo: usize, hi: usize, k: usize) -> Self {
+    /// Makes `part` a core of its own for nodes `lo..hi` (and their `k` arcs
+    /// each), as they are now: arc `a` of the part is arc `a + lo * k` here. Its
+    /// flow starts at zero; the part may be solved alone once its arcs leaving
+    /// `lo..hi` are closed ([`Core::close_arc`]). The part's arrays are reused
+    /// (a solve in parts runs every GrabCut iteration: fresh pages would cost
+    /// more than the copy).
+    pub(crate) fn copy_part(&self, lo: usize, hi: usize, k: usize, part: &mut Self) {
         let shift = (lo * k) as u32;
-        let nodes = self.nodes[lo..hi]
-            .iter()
-            .map(|&n| {
-                let mut n = n;
-                if n.parent < ORPHAN {
-                    n.parent -= shift; // a node's tree arc is its own: in the part
-                }
-                n
-            })
-            .collect();
-        Self {
-            nodes,
-            rcap: self.rcap[lo * k..hi * k].to_vec(),
-            time: self.time,
-            solves: self.solves,
-            ..Self::new(0, 0)
-        }
+        part.nodes.clear();
+        part.nodes.extend(self.nodes[lo..hi].iter().map(|&n| {
+            let mut n = n;
+            if n.parent < ORPHAN {
+                n.parent -= shift; // a node's tree arc is its own: in the part
+            }
+            n
+        }));
+        part.rcap.clear();
+        part.rcap.extend_from_slice(&self.rcap[lo * k..hi * k]);
+        part.queue = [(NONE, NONE); 2];
+        part.orphans.clear();
+        part.marked.clear();
+        part.time = self.time;
+        part.flow = C::ZERO_FLOW;
+        part.solves = self.solves;
     }
 
     /// The arc to node `i`'s parent, if it has a node for a parent.

@@ -145,6 +145,8 @@ pub struct GridGraph<C: Capacity> {
     original: Vec<C>,
     /// Original terminal capacities of every node (padded layout).
     terminals: Vec<(C, C)>,
+    /// The bands of a solve in parts, kept for the next solve's copies.
+    parts: Vec<Core<C>>,
 }
 
 impl<C: Capacity> GridGraph<C> {
@@ -215,6 +217,7 @@ impl<C: Capacity> GridGraph<C> {
             padded: [pw as u32, ph as u32, pd as u32],
             original: vec![C::ZERO; arcs],
             terminals: vec![(C::ZERO, C::ZERO); n],
+            parts: Vec::new(),
         })
     }
 
@@ -455,6 +458,7 @@ impl<C: Capacity> GridGraph<C> {
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
         self.core.heap_bytes()
+            + self.parts.iter().map(Core::heap_bytes).sum::<usize>()
             + self.original.capacity() * std::mem::size_of::<C>()
             + self.terminals.capacity() * 2 * std::mem::size_of::<C>()
     }
@@ -517,9 +521,12 @@ impl<C: Capacity> GridGraph<C> {
             self.core.clear_marks();
             Vec::new()
         };
+        self.parts.resize_with(PARTS, || Core::new(0, 0));
         let (core, topo) = (&self.core, &self.topo);
-        let parts = crate::parallel::map_each(&bands, |&(lo, hi, from, to)| {
-            let mut part = core.part(lo, hi, k);
+        let mut work: Vec<_> = self.parts.iter_mut().zip(&bands).collect();
+        let solved = crate::parallel::map_each_mut(&mut work, |(part, band)| {
+            let (part, &(lo, hi, from, to)) = (&mut **part, *band);
+            core.copy_part(lo, hi, k, part);
             let local = |i: usize| (i - lo) as u32;
             for i in (lo..from).chain(to..hi) {
                 part.close_node(local(i), k);
@@ -545,9 +552,11 @@ impl<C: Capacity> GridGraph<C> {
                     part.mark(local(i));
                 }
             }
-            with_topo_ref!(topo, t => part.solve(t, reuse)).map(|_| part)
+            with_topo_ref!(topo, t => part.solve(t, reuse)).map(|_| ())
         });
-        for (part, &(lo, _, from, to)) in parts.into_iter().zip(&bands) {
+        for ((solved, part), &(lo, _, from, to)) in solved.into_iter().zip(&self.parts).zip(&bands)
+        {
+            solved?;
             // The arcs the band closed leave its first or last layer.
             let topo = &self.topo;
             let kept = border_nodes(from, to, layer)
@@ -556,7 +565,7 @@ impl<C: Capacity> GridGraph<C> {
                     let h = with_topo_ref!(topo, t => t.head(a)) as usize;
                     h < from || h >= to
                 });
-            self.core.absorb(&part?, lo, (from, to), k, kept)?;
+            self.core.absorb(part, lo, (from, to), k, kept)?;
         }
         self.core.set_solved();
         self.core.reset_queue();
