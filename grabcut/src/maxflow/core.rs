@@ -83,6 +83,8 @@ pub(crate) struct Core<C: Capacity> {
     pub(crate) rcap: Vec<C>,
     queue: [(u32, u32); 2],
     orphans: VecDeque<u32>,
+    /// The path being augmented, reused: (node, tree arc, its sister) per step.
+    path: Vec<(u32, u32, u32)>,
     /// Nodes marked since the last solve.
     marked: Vec<u32>,
     time: u32,
@@ -97,6 +99,7 @@ impl<C: Capacity> Core<C> {
             rcap: vec![C::ZERO; arcs],
             queue: [(NONE, NONE); 2],
             orphans: VecDeque::new(),
+            path: Vec::new(),
             marked: Vec::new(),
             time: 0,
             flow: C::ZERO_FLOW,
@@ -653,9 +656,14 @@ impl<C: Capacity> Core<C> {
         NONE
     }
 
+    /// Augments the path through `middle` (an arc from the source tree to the
+    /// sink tree) by its bottleneck. The path is walked once, its arcs noted in
+    /// `path`; the update then runs over that list, whose steps do not depend on
+    /// one another (a second walk would chase the parents again).
     fn augment<T: Topology>(&mut self, topo: &T, middle: u32) -> Result<()> {
         let mid_s = topo.sister(middle);
-        // 1. Bottleneck.
+        self.path.clear();
+        // 1. Bottleneck, and the path: (node, its tree arc, the arc's sister).
         let mut b = self.rcap[middle as usize];
         let mut i = topo.head(mid_s);
         loop {
@@ -663,15 +671,19 @@ impl<C: Capacity> Core<C> {
             if a == TERMINAL {
                 break;
             }
-            let r = self.rcap[topo.sister(a) as usize];
+            let s = topo.sister(a);
+            let r = self.rcap[s as usize];
             if r < b {
                 b = r;
             }
+            self.path.push((i, a, s));
             i = topo.head(a);
         }
+        let source_root = i;
         if self.nodes[i as usize].tr < b {
             b = self.nodes[i as usize].tr;
         }
+        let sink_start = self.path.len();
         let mut i = topo.head(middle);
         loop {
             let a = self.nodes[i as usize].parent;
@@ -682,51 +694,41 @@ impl<C: Capacity> Core<C> {
             if r < b {
                 b = r;
             }
+            self.path.push((i, a, topo.sister(a)));
             i = topo.head(a);
         }
+        let sink_root = i;
         let sink_res = self.nodes[i as usize].tr.neg();
         if sink_res < b {
             b = sink_res;
         }
         // 2. Augmentation. Arc pair sums were checked when set, so these cannot
-        // overflow.
+        // overflow. A node whose arc towards its terminal saturates is orphaned.
         self.rcap[mid_s as usize] = self.rcap[mid_s as usize].add(b);
         self.rcap[middle as usize] = self.rcap[middle as usize].sub(b);
-        let mut i = topo.head(mid_s);
-        loop {
-            let a = self.nodes[i as usize].parent;
-            if a == TERMINAL {
-                break;
-            }
-            let s = topo.sister(a);
+        for q in 0..sink_start {
+            let (i, a, s) = self.path[q];
             self.rcap[a as usize] = self.rcap[a as usize].add(b);
             self.rcap[s as usize] = self.rcap[s as usize].sub(b);
             if self.rcap[s as usize] <= C::ZERO {
                 self.set_orphan_front(i);
             }
-            i = topo.head(a);
         }
-        self.nodes[i as usize].tr = self.nodes[i as usize].tr.sub(b);
-        if self.nodes[i as usize].tr <= C::ZERO {
-            self.set_orphan_front(i);
+        self.nodes[source_root as usize].tr = self.nodes[source_root as usize].tr.sub(b);
+        if self.nodes[source_root as usize].tr <= C::ZERO {
+            self.set_orphan_front(source_root);
         }
-        let mut i = topo.head(middle);
-        loop {
-            let a = self.nodes[i as usize].parent;
-            if a == TERMINAL {
-                break;
-            }
-            let s = topo.sister(a);
+        for q in sink_start..self.path.len() {
+            let (i, a, s) = self.path[q];
             self.rcap[s as usize] = self.rcap[s as usize].add(b);
             self.rcap[a as usize] = self.rcap[a as usize].sub(b);
             if self.rcap[a as usize] <= C::ZERO {
                 self.set_orphan_front(i);
             }
-            i = topo.head(a);
         }
-        self.nodes[i as usize].tr = self.nodes[i as usize].tr.add(b);
-        if self.nodes[i as usize].tr >= C::ZERO {
-            self.set_orphan_front(i);
+        self.nodes[sink_root as usize].tr = self.nodes[sink_root as usize].tr.add(b);
+        if self.nodes[sink_root as usize].tr >= C::ZERO {
+            self.set_orphan_front(sink_root);
         }
         self.flow = C::flow_add(self.flow, b).ok_or(Error::Overflow {
             what: "the flow",
