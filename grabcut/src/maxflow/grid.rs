@@ -324,23 +324,40 @@ impl<C: Capacity> GridGraph<C> {
             });
         }
         let [w, h, d] = self.dims.map(i64::from);
-        let k = dirs.len() as u32;
+        let k = dirs.len();
         let index = self.padded_indexer();
+        // Before the first solve residuals are capacities: written directly,
+        // the sister of arc `a` in direction `dir` being `a + sister_step`.
+        let fresh = self.core.solves == 0;
+        let a0 = index(0, 0, 0) * k as u32 + dir as u32;
+        let sister_step = with_topo!(self, t => i64::from(t.sister(a0)) - i64::from(a0));
         let mut caps = caps.iter();
         for z in 0..d {
             let z_in = (0..d).contains(&(z + dz));
             for y in 0..h {
                 let row = index(0, y as u32, z as u32);
-                let y_in = z_in && (0..h).contains(&(y + dy));
+                let row_caps = caps.by_ref().take(w as usize);
+                if !(z_in && (0..h).contains(&(y + dy))) {
+                    row_caps.for_each(drop);
+                    continue;
+                }
                 // The columns whose neighbour along x stays on the grid.
                 let (x0, x1) = ((-dx).max(0), w - dx.max(0));
-                for (x, &c) in (0..w).zip(caps.by_ref()) {
-                    if !y_in || x < x0 || x >= x1 {
+                for (x, &c) in (0..w).zip(row_caps) {
+                    if x < x0 || x >= x1 {
                         continue;
                     }
                     check_edge_pair(c, c, "a grid edge")?;
-                    let a = (row + x as u32) * k + dir as u32;
-                    self.set_arc_pair(a, c, c)?;
+                    let a = (row + x as u32) * k as u32 + dir as u32;
+                    if fresh {
+                        let s = (i64::from(a) + sister_step) as usize;
+                        self.core.rcap[a as usize] = c;
+                        self.core.rcap[s] = c;
+                        self.original[a as usize] = c;
+                        self.original[s] = c;
+                    } else {
+                        self.set_arc_pair(a, c, c)?;
+                    }
                 }
             }
         }
