@@ -826,45 +826,63 @@ impl State {
         };
         let mut g = GridGraph::<i32>::new_2d(bbox.width, bbox.height, conn)?;
         let steps = forward_steps(p.neighbourhood);
-        let mut caps = vec![vec![0i32; bw * bh]; steps.len()];
-        let mut folded = vec![(0.0f64, 0.0f64); bw * bh];
         let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
-        // Forward steps reach one row down and one column either side: these
-        // rows and columns hold every pair with a pixel in the box.
+        // n-links: the pairs inside the box, per direction, row by row in parallel.
+        for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+            let mut caps = vec![0i32; bw * bh];
+            for_chunks_mut(&mut caps, |start, out| {
+                for (q0, q1) in row_runs(start, start + out.len(), bw, None) {
+                    let y = y0 + q0 / bw;
+                    let xs = (x0 + q0 % bw..).take(q1 - q0);
+                    for (x, c) in xs.zip(&mut out[q0 - start..q1 - start]) {
+                        if let Some((nx, ny)) = step(x, y, (dx, dy), w, h)
+                            && inside(nx, ny)
+                        {
+                            *c = (self.weights.at(x, y)[s] * CAPACITY_SCALE).round() as i32;
+                        }
+                    }
+                }
+            });
+            g.set_all_neighbor_capacities(grid_dir(dx, dy), &caps)?;
+        }
+        // Pairs with one pixel outside the box (where the outside pixel is hard:
+        // cutting the pair costs its weight exactly when the box pixel takes the
+        // other label) are folded into the box pixel's t-links. Such a pair
+        // starts in the row just above the box or on its last row, or in the
+        // columns on either side of its left or right edge.
+        let mut folded = vec![(0.0f64, 0.0f64); bw * bh];
+        let (x_lo, x_hi) = (x0.saturating_sub(1), (x0 + bw + 1).min(w));
+        let mut edge_cols: Vec<usize> = [x0.wrapping_sub(1), x0, x0 + bw - 1, x0 + bw]
+            .into_iter()
+            .filter(|x| (x_lo..x_hi).contains(x))
+            .collect();
+        edge_cols.dedup(); // ascending already: x0 - 1 <= x0 <= x0 + bw - 1 < x0 + bw
         for y in y0.saturating_sub(1)..y0 + bh {
-            for x in x0.saturating_sub(1)..(x0 + bw + 1).min(w) {
+            let full = y + 1 == y0 || y + 1 == y0 + bh;
+            let cols: &mut dyn Iterator<Item = usize> = if full {
+                &mut (x_lo..x_hi)
+            } else {
+                &mut edge_cols.iter().copied()
+            };
+            for x in cols {
                 let wq = self.weights.at(x, y);
                 for (s, &(dx, dy, _)) in steps.iter().enumerate() {
                     let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
                         continue;
                     };
-                    let wt = wq[s];
-                    match (inside(x, y), inside(nx, ny)) {
-                        (true, true) => {
-                            caps[s][(y - y0) * bw + x - x0] = (wt * CAPACITY_SCALE).round() as i32;
-                        }
-                        (true, false) | (false, true) => {
-                            // The outside pixel is hard: cutting the pair costs wt
-                            // exactly when the box pixel takes the other label.
-                            let ((bx, by), other) = if inside(x, y) {
-                                ((x, y), ny * w + nx)
-                            } else {
-                                ((nx, ny), y * w + x)
-                            };
-                            let f = &mut folded[(by - y0) * bw + bx - x0];
-                            if self.labels[other].is_foreground() {
-                                f.1 += wt; // box pixel on the sink side pays
-                            } else {
-                                f.0 += wt; // box pixel on the source side pays
-                            }
-                        }
-                        (false, false) => {}
+                    let ((bx, by), other) = match (inside(x, y), inside(nx, ny)) {
+                        (true, false) => ((x, y), ny * w + nx),
+                        (false, true) => ((nx, ny), y * w + x),
+                        _ => continue,
+                    };
+                    let f = &mut folded[(by - y0) * bw + bx - x0];
+                    if self.labels[other].is_foreground() {
+                        f.1 += wq[s]; // box pixel on the sink side pays
+                    } else {
+                        f.0 += wq[s]; // box pixel on the source side pays
                     }
                 }
             }
-        }
-        for (c, &(dx, dy, _)) in caps.iter().zip(steps) {
-            g.set_all_neighbor_capacities(grid_dir(dx, dy), c)?;
         }
         self.bbox = Some(bbox);
         self.folded = folded;
