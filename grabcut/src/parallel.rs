@@ -13,8 +13,18 @@ where
     R: Send,
     F: Fn(usize, usize) -> R + Sync + Send,
 {
-    let chunks = n.div_ceil(CHUNK);
-    let run = |c: usize| f(c * CHUNK, ((c + 1) * CHUNK).min(n));
+    map_blocks(n, CHUNK, f)
+}
+
+/// `f(start, end)` for each block of `block` items of `0..n` (the last one
+/// shorter), results in block order.
+pub(crate) fn map_blocks<R, F>(n: usize, block: usize, f: F) -> Vec<R>
+where
+    R: Send,
+    F: Fn(usize, usize) -> R + Sync + Send,
+{
+    let chunks = n.div_ceil(block);
+    let run = |c: usize| f(c * block, ((c + 1) * block).min(n));
     #[cfg(feature = "rayon")]
     {
         use rayon::prelude::*;

@@ -44,16 +44,28 @@ use crate::feature::{Feature, has_depth};
 use crate::gmm::{Gmm, Stats};
 use crate::kmeans::{KMeansParams, kmeans};
 use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, Segment};
-use crate::parallel::{for_chunks_mut, map_chunks, row_runs};
+use crate::parallel::{for_chunks_mut, map_blocks, map_chunks, row_runs};
 use crate::score::Scorer;
 use crate::support::{fit_support_plane, neighbourhood};
 use crate::weights::{Weights, forward_steps, step};
 
 /// Energies are turned into i32 capacities at this many units per energy unit.
 pub const CAPACITY_SCALE: f64 = 1000.0;
+/// Rows per block of the row-parallel loops.
+const ROW_BLOCK: usize = 16;
 /// Largest t-link difference kept, in energy units (beyond it the pixel's side
 /// is certain anyway).
 const TLINK_CLAMP: f64 = 1000.0;
+
+/// An energy (>= 0) as an integer capacity: `v * CAPACITY_SCALE` rounded, as
+/// the truncation of `v * CAPACITY_SCALE + 0.5` (the same but within an ulp of
+/// a half; `f64::round` is a libm call on the baseline target, and this runs
+/// for every pixel and pair). Past `i32::MAX` it saturates, and
+/// the solver's overflow checks see the sum.
+#[inline]
+fn to_capacity(v: f64) -> i32 {
+    (v * CAPACITY_SCALE + 0.5) as i32
+}
 
 /// A pixel's label, as OpenCV's mask values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -573,11 +585,12 @@ fn grown_by_one(b: Rect, width: u32, height: u32) -> Rect {
     Rect::new(x0, y0, x1 - x0, y1 - y0)
 }
 
-/// Region costs of both labels, and their best components, for a box pixel.
+/// Region costs of both labels, and their best components, for a box pixel
+/// (as the batched scorer computes them, in f32; sums are taken in f64).
 #[derive(Debug, Clone, Copy)]
 struct BoxCost {
-    cb: f64,
-    cf: f64,
+    cb: f32,
+    cf: f32,
     kb: u8,
     kf: u8,
 }
@@ -784,7 +797,7 @@ impl State {
         // from y0 - 1 and the columns x0 - 1 ..= x1 + 1 hold every such pair.
         let first_row = y0.saturating_sub(1);
         let cols = x0.saturating_sub(1)..(x0 + bw + 1).min(w);
-        let parts = map_chunks(y0 + bh - first_row, |a, e| {
+        let parts = map_blocks(y0 + bh - first_row, ROW_BLOCK, |a, e| {
             let mut sum = 0.0;
             for y in first_row + a..first_row + e {
                 for x in cols.clone() {
@@ -838,7 +851,7 @@ impl State {
                         if let Some((nx, ny)) = step(x, y, (dx, dy), w, h)
                             && inside(nx, ny)
                         {
-                            *c = (self.weights.at(x, y)[s] * CAPACITY_SCALE).round() as i32;
+                            *c = to_capacity(self.weights.at(x, y)[s]);
                         }
                     }
                 }
@@ -921,7 +934,7 @@ impl State {
                         costs[q]
                             .iter()
                             .zip(&labels[i])
-                            .map(|(c, l)| if l.is_foreground() { c.cf } else { c.cb })
+                            .map(|(c, l)| f64::from(if l.is_foreground() { c.cf } else { c.cb }))
                             .sum::<f64>()
                     })
                     .sum::<f64>()
@@ -947,7 +960,7 @@ impl State {
                     let run = out[q0 - start..q1 - start].iter_mut();
                     let inputs = costs[q0..q1].iter().zip(&folded[q0..q1]);
                     for ((t, (c, &(fs, ft))), l) in run.zip(inputs).zip(&labels[i0..]) {
-                        let BoxCost { cb, cf, .. } = *c;
+                        let (cb, cf) = (f64::from(c.cb), f64::from(c.cf));
                         let (src, snk) = match *l {
                             Label::Background => (0.0, lambda),
                             Label::Foreground => (lambda, 0.0),
@@ -963,10 +976,7 @@ impl State {
                                 }
                             }
                         };
-                        *t = (
-                            ((src + ft) * CAPACITY_SCALE).round() as i32,
-                            ((snk + fs) * CAPACITY_SCALE).round() as i32,
-                        );
+                        *t = (to_capacity(src + ft), to_capacity(snk + fs));
                     }
                 }
             });
@@ -1052,8 +1062,8 @@ impl State {
             }
             for (j, c) in out.iter_mut().enumerate() {
                 *c = BoxCost {
-                    cb: f64::from(cb[j]),
-                    cf: f64::from(cf[j]),
+                    cb: cb[j],
+                    cf: cf[j],
                     kb: kb[j],
                     kf: kf[j],
                 };
