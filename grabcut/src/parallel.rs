@@ -81,6 +81,24 @@ where
     }
 }
 
+/// `(a(), b())`, run in parallel.
+pub(crate) fn join<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    #[cfg(feature = "rayon")]
+    {
+        rayon::join(a, b)
+    }
+    #[cfg(not(feature = "rayon"))]
+    {
+        (a(), b())
+    }
+}
+
 /// `f(item)` for each item, mutably, results in item order.
 pub(crate) fn map_each_mut<T, R, F>(items: &mut [T], f: F) -> Vec<R>
 where

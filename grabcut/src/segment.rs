@@ -684,7 +684,9 @@ impl State {
     /// before its cut).
     fn init_models(&mut self, p: &GrabCutParams) {
         let k = p.components;
-        for fg_side in [false, true] {
+        // Both sides' k-means at once: each has sequential steps (the seeding's
+        // draws, the centre updates) that leave a core idle.
+        let side = |fg_side: bool| {
             let idx: Vec<usize> = (0..self.labels.len())
                 .filter(|&i| self.labels[i].is_foreground() == fg_side)
                 .collect();
@@ -695,7 +697,10 @@ impl State {
                 seed: p.seed.wrapping_add(u64::from(fg_side)),
                 ..KMeansParams::default()
             };
-            let lab = kmeans(&pts, &km);
+            (idx, kmeans(&pts, &km))
+        };
+        let (bg, fg) = crate::parallel::join(|| side(false), || side(true));
+        for (idx, lab) in [bg, fg] {
             for (&i, &l) in idx.iter().zip(&lab) {
                 self.comp[i] = l;
             }
