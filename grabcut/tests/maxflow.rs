@@ -626,7 +626,7 @@ fn large_grids_solved_in_parts_equal_the_general_graph() {
             GridGraph::<i64>::new_2d(w, h, conn).unwrap()
         };
         let n = (w * h * d) as usize;
-        assert!(n >= 1 << 16, "the case must be large enough to be split");
+        assert!(n >= 1 << 14, "the case must be large enough to be split");
         let mut s = Spec {
             n,
             terminals: vec![],

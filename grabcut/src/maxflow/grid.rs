@@ -482,7 +482,7 @@ impl<C: Capacity> GridGraph<C> {
 }
 
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
-const PARTS_MIN_NODES: usize = 1 << 16;
+const PARTS_MIN_NODES: usize = 1 << 14;
 /// Parts a large grid's fresh solve is split into (by size alone, never by the
 /// thread count, so the cut is the same with any number of threads).
 const PARTS: usize = 2;
