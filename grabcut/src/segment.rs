@@ -918,7 +918,7 @@ impl State {
         self.boundary_const = 0.0;
         self.boundary_const = self.boundary_energy(p) - self.boundary_in_box(p, bbox);
         let (bw, width) = (bbox.width as usize, self.width as usize);
-        // The image index of box pixel q's row start, and of box row r.
+        // The image index of the first pixel of box row r.
         let row_of = |r: usize| (bbox.y as usize + r) * width + bbox.x as usize;
         // The box's rows, as ranges of box pixels and of image pixels.
         let rows = move || {
