@@ -514,8 +514,8 @@ impl<C: Capacity> GridGraph<C> {
     /// reused solve). When reusing, each band gets the marked nodes it owns,
     /// and its nodes whose tree arc crosses a cut (now closed) are marked too,
     /// so the band repairs them. The result is an exact maximum flow; only the
-    /// work is split. Memory: the bands hold a copy of the nodes and arcs while
-    /// they are solved.
+    /// work is split. Memory: the bands hold a copy of the nodes and arcs,
+    /// kept for the next solve (counted by [`GridGraph::heap_bytes`]).
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
