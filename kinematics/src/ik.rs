@@ -251,6 +251,18 @@ pub(crate) struct Attempt {
 }
 
 impl SerialChain {
+    /// A configuration drawn uniformly within the joint limits (joints without
+    /// limits within ±2π), written to `q`, one draw per joint in order.
+    pub(crate) fn random_configuration(&self, rng: &mut crate::rng::SplitMix64, q: &mut [f64]) {
+        for (s, j) in q.iter_mut().zip(self.joints()) {
+            let (lo, hi) = (
+                j.limits.0.max(-std::f64::consts::TAU),
+                j.limits.1.min(std::f64::consts::TAU),
+            );
+            *s = lo + (hi - lo) * rng.next_f64();
+        }
+    }
+
     /// Clamps `q` into the joint limits (infinite limits pass through).
     fn clamp(&self, q: &mut [f64]) {
         for (v, j) in q.iter_mut().zip(self.joints()) {
@@ -490,18 +502,8 @@ impl SerialChain {
             options.restarts + 1
         };
         for _ in 0..randoms {
-            for (s, j) in start.iter_mut().zip(self.joints()) {
-                let (lo, hi) = (
-                    j.limits.0.max(-std::f64::consts::PI * 2.0),
-                    j.limits.1.min(std::f64::consts::PI * 2.0),
-                );
-                *s = lo + (hi - lo) * rng.next_f64();
-            }
-            let s = Start {
-                q: &start[..n],
-                known: None,
-            };
-            if let Some(sol) = attempt(s, tried) {
+            self.random_configuration(&mut rng, &mut start[..n]);
+            if let Some(sol) = attempt(Start::at(&start[..n]), tried) {
                 return Ok(sol);
             }
             tried += 1;

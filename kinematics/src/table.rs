@@ -84,13 +84,8 @@ impl IkSolver {
         let mut jac = [[0.0; 6]; MAX_JOINTS];
         for _ in 0..table_size {
             let start = qs.len();
-            for j in chain.joints() {
-                let (lo, hi) = (
-                    j.limits.0.max(-std::f64::consts::TAU),
-                    j.limits.1.min(std::f64::consts::TAU),
-                );
-                qs.push(lo + (hi - lo) * rng.next_f64());
-            }
+            qs.resize(start + n, 0.0);
+            chain.random_configuration(&mut rng, &mut qs[start..]);
             frames.push(chain.jacobian_frame(&qs[start..], &mut jac));
             jacobians.extend_from_slice(&jac[..n]);
         }
