@@ -296,7 +296,8 @@ impl<C: Capacity> GridGraph<C> {
     ) -> Result<()> {
         let a = self.arc_of(node, dir)?;
         check_edge_pair(cap, rev_cap, "a grid edge")?;
-        self.set_arc_pair(a, cap, rev_cap)
+        let s = with_topo!(self, t => t.sister(a));
+        self.set_arc_pair((a, s), cap, rev_cap)
     }
 
     /// Sets the edges in direction `dir` of every node at once, in node order:
@@ -326,9 +327,7 @@ impl<C: Capacity> GridGraph<C> {
         let [w, h, d] = self.dims.map(i64::from);
         let k = dirs.len();
         let index = self.padded_indexer();
-        // Before the first solve residuals are capacities: written directly,
-        // the sister of arc `a` in direction `dir` being `a + sister_step`.
-        let fresh = self.core.solves == 0;
+        // The sister of arc `a` in direction `dir` is `a + sister_step`.
         let a0 = index(0, 0, 0) * k as u32 + dir as u32;
         let sister_step = with_topo!(self, t => i64::from(t.sister(a0)) - i64::from(a0));
         let mut caps = caps.iter();
@@ -349,25 +348,17 @@ impl<C: Capacity> GridGraph<C> {
                     }
                     check_edge_pair(c, c, "a grid edge")?;
                     let a = (row + x as u32) * k as u32 + dir as u32;
-                    if fresh {
-                        let s = (i64::from(a) + sister_step) as usize;
-                        self.core.rcap[a as usize] = c;
-                        self.core.rcap[s] = c;
-                        self.original[a as usize] = c;
-                        self.original[s] = c;
-                    } else {
-                        self.set_arc_pair(a, c, c)?;
-                    }
+                    let s = (i64::from(a) + sister_step) as u32;
+                    self.set_arc_pair((a, s), c, c)?;
                 }
             }
         }
         Ok(())
     }
 
-    /// Sets arc `a` to `cap` and its sister to `rev_cap` (checked by the
+    /// Sets arc `a` to `cap` and its sister `s` to `rev_cap` (checked by the
     /// caller), keeping the flow after a solve.
-    fn set_arc_pair(&mut self, a: u32, cap: C, rev_cap: C) -> Result<()> {
-        let s = with_topo!(self, t => t.sister(a));
+    fn set_arc_pair(&mut self, (a, s): (u32, u32), cap: C, rev_cap: C) -> Result<()> {
         if self.core.solves == 0 {
             self.core.rcap[a as usize] = cap;
             self.core.rcap[s as usize] = rev_cap;
@@ -483,7 +474,7 @@ impl<C: Capacity> GridGraph<C> {
 
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
 const PARTS_MIN_NODES: usize = 1 << 14;
-/// Parts a large grid's fresh solve is split into (by size alone, never by the
+/// Parts a large grid's solves are split into (by size alone, never by the
 /// thread count, so the cut is the same with any number of threads).
 const PARTS: usize = 2;
 /// Layers a part has at least.
@@ -554,19 +545,19 @@ impl<C: Capacity> GridGraph<C> {
             {
                 part.keep_mark(local(i as usize));
             }
-            let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
-            for i in border_nodes(from, to, layer) {
-                for a in (i * k) as u32..((i + 1) * k) as u32 {
-                    if outside(with_topo_ref!(topo, t => t.head(a))) {
-                        part.close_arc(a - (lo * k) as u32);
-                    }
-                }
+            for a in leaving_arcs(topo, (from, to), layer, k) {
+                part.close_arc(a - (lo * k) as u32);
+            }
+            if reuse {
                 // A tree arc across the cut is closed now: the node needs repair.
-                let crosses = core
-                    .parent_arc(i as u32)
-                    .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
-                if reuse && crosses {
-                    part.mark(local(i));
+                let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
+                for i in border_nodes(from, to, layer) {
+                    let crosses = core
+                        .parent_arc(i as u32)
+                        .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
+                    if crosses {
+                        part.mark(local(i));
+                    }
                 }
             }
             with_topo_ref!(topo, t => part.solve(t, reuse)).map(|_| ())
@@ -574,14 +565,7 @@ impl<C: Capacity> GridGraph<C> {
         for ((solved, part), &(lo, _, from, to)) in solved.into_iter().zip(&self.parts).zip(&bands)
         {
             solved?;
-            // The arcs the band closed leave its first or last layer.
-            let topo = &self.topo;
-            let kept = border_nodes(from, to, layer)
-                .flat_map(|i| (i * k) as u32..((i + 1) * k) as u32)
-                .filter(|&a| {
-                    let h = with_topo_ref!(topo, t => t.head(a)) as usize;
-                    h < from || h >= to
-                });
+            let kept = leaving_arcs(&self.topo, (from, to), layer, k);
             self.core.absorb(part, lo, (from, to), k, kept)?;
         }
         self.core.set_solved();
@@ -600,6 +584,22 @@ impl<C: Capacity> GridGraph<C> {
 /// nodes with arcs leaving the band.
 fn border_nodes(from: usize, to: usize, layer: usize) -> impl Iterator<Item = usize> {
     (from..(from + layer).min(to)).chain(to.saturating_sub(layer).max(from)..to)
+}
+
+/// The arcs from the band `from..to` to nodes outside it (`k` arcs per node):
+/// the arcs a band closes, and whose residuals the whole graph keeps.
+fn leaving_arcs(
+    topo: &Topo,
+    (from, to): (usize, usize),
+    layer: usize,
+    k: usize,
+) -> impl Iterator<Item = u32> + '_ {
+    border_nodes(from, to, layer)
+        .flat_map(move |i| (i * k) as u32..((i + 1) * k) as u32)
+        .filter(move |&a| {
+            let h = with_topo_ref!(topo, t => t.head(a)) as usize;
+            h < from || h >= to
+        })
 }
 
 impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
