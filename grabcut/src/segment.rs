@@ -577,6 +577,13 @@ fn grid_dir(dx: i64, dy: i64) -> usize {
     }
 }
 
+/// The index, in an image `width` wide, of pixel `q` of box `b` (counted
+/// row by row within the box).
+fn box_to_image(b: Rect, width: usize, q: usize) -> usize {
+    let bw = b.width as usize;
+    (b.y as usize + q / bw) * width + b.x as usize + q % bw
+}
+
 /// `b` grown by one pixel on every side, within the image.
 fn grown_by_one(b: Rect, width: u32, height: u32) -> Rect {
     let (x0, y0) = (b.x.saturating_sub(1), b.y.saturating_sub(1));
@@ -918,8 +925,7 @@ impl State {
         self.boundary_const = 0.0;
         self.boundary_const = self.boundary_energy(p) - self.boundary_in_box(p, bbox);
         let (bw, width) = (bbox.width as usize, self.width as usize);
-        // The image index of the first pixel of box row r.
-        let row_of = |r: usize| (bbox.y as usize + r) * width + bbox.x as usize;
+        let row_of = |r: usize| box_to_image(bbox, width, r * bw);
         // The box's rows, as ranges of box pixels and of image pixels.
         let rows = move || {
             (0..bbox.height as usize)
@@ -961,7 +967,7 @@ impl State {
             let mut tlinks = vec![(0i32, 0i32); costs.len()];
             for_chunks_mut(&mut tlinks, |start, out| {
                 for (q0, q1) in row_runs(start, start + out.len(), bw, None) {
-                    let i0 = row_of(q0 / bw) + q0 % bw;
+                    let i0 = box_to_image(bbox, width, q0);
                     let run = out[q0 - start..q1 - start].iter_mut();
                     let inputs = costs[q0..q1].iter().zip(&folded[q0..q1]);
                     for ((t, (c, &(fs, ft))), l) in run.zip(inputs).zip(&labels[i0..]) {
@@ -1059,7 +1065,7 @@ impl State {
             let (mut kb, mut kf) = (vec![0u8; m], vec![0u8; m]);
             // Runs along one box row are contiguous in the image.
             for (a, b) in row_runs(start, start + m, bw, None) {
-                let i = (bbox.y as usize + a / bw) * width + bbox.x as usize + a % bw;
+                let i = box_to_image(bbox, width, a);
                 let f = &self.features[i..i + (b - a)];
                 let (o, r) = (a - start, b - start);
                 bg.score(f, &mut cb[o..r], &mut kb[o..r]);
