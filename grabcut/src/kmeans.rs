@@ -7,7 +7,7 @@
 use crate::feature::{Feature, dist2, has_depth};
 use crate::parallel::{for_chunks_mut, map_chunks_mut};
 use crate::rng::SplitMix64;
-use crate::simd::{BATCH, mask, planes, select, select_u32};
+use crate::simd::{BATCH, mask, planes, select, select_u32, with_avx2};
 
 /// k-means options.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,12 +77,10 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
         }
         let c = points[pick];
         for_chunks_mut(&mut nearest, |start, out| {
-            for (best, p) in out.iter_mut().zip(&points[start..]) {
-                let d = dist2(p, &c);
-                if d < *best {
-                    *best = d;
-                }
-            }
+            with_avx2(
+                #[inline(always)]
+                || lower_nearest(&points[start..start + out.len()], &c, out),
+            );
         });
         centres.push(c);
     }
@@ -91,9 +89,14 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
     let assign = |labels: &mut [u8], centres: &[Feature]| {
         map_chunks_mut(labels, |start, out| {
             let points = &points[start..start + out.len()];
-            for (l, p) in out.chunks_mut(BATCH).zip(points.chunks(BATCH)) {
-                nearest_centres(p, centres, l);
-            }
+            with_avx2(
+                #[inline(always)]
+                || {
+                    for (l, p) in out.chunks_mut(BATCH).zip(points.chunks(BATCH)) {
+                        nearest_centres(p, centres, l);
+                    }
+                },
+            );
             ClusterSums::of(points, out, centres.len())
         })
     };
@@ -128,7 +131,7 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
 /// the batch so that the loop vectorises. f32 is plenty to pick the nearest
 /// centre; depth counts where both the point and the centre have it.
 #[allow(clippy::needless_range_loop)] // lanes of fixed-size arrays
-#[inline]
+#[inline(always)]
 fn nearest_centres(points: &[Feature], centres: &[Feature], out: &mut [u8]) {
     let z = planes(points);
     let mut best = [f32::INFINITY; BATCH];
@@ -151,6 +154,32 @@ fn nearest_centres(points: &[Feature], centres: &[Feature], out: &mut [u8]) {
     for (o, &a) in out.iter_mut().zip(&arg) {
         *o = a as u8;
     }
+}
+
+/// Lowers each point's squared distance to its nearest centre, `nearest`, to
+/// its distance to the new centre `c` where that is smaller: [`dist2`] written
+/// without a branch, so that it vectorises (same operations, same results).
+#[inline(always)]
+fn lower_nearest(points: &[Feature], c: &Feature, nearest: &mut [f64]) {
+    for (best, p) in nearest.iter_mut().zip(points) {
+        let mut s = 0.0f64;
+        for k in 0..3 {
+            let d = f64::from(p[k]) - f64::from(c[k]);
+            s += d * d;
+        }
+        // NaN exactly when either depth is missing: then left out.
+        let e = f64::from(p[3]) - f64::from(c[3]);
+        let with_depth = s + e * e;
+        let d = f64::from_bits(select64(!(e * e).is_nan(), with_depth, s));
+        *best = f64::from_bits(select64(d < *best, d, *best));
+    }
+}
+
+/// The bits of `a` if `c`, else of `b`, without a branch.
+#[inline(always)]
+fn select64(c: bool, a: f64, b: f64) -> u64 {
+    let m = u64::from(c).wrapping_neg();
+    (a.to_bits() & m) | (b.to_bits() & !m)
 }
 
 /// Per-cluster sums of one chunk of points: colour sums and counts, depth sums

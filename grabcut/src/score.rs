@@ -19,7 +19,7 @@
 use crate::DataTerm;
 use crate::feature::Feature;
 use crate::gmm::Gmm;
-use crate::simd::{BATCH, mask, planes, select, select_u32};
+use crate::simd::{BATCH, mask, planes, select, select_u32, with_avx2};
 
 /// Components a scorer holds at most (as [`Gmm::from_samples`] allows).
 const MAX_K: usize = 16;
@@ -98,15 +98,21 @@ impl Scorer {
     /// If the three slices differ in length.
     pub(crate) fn score(&self, features: &[Feature], cost: &mut [f32], comp: &mut [u8]) {
         assert!(features.len() == cost.len() && features.len() == comp.len());
-        for ((f, c), k) in features
-            .chunks(BATCH)
-            .zip(cost.chunks_mut(BATCH))
-            .zip(comp.chunks_mut(BATCH))
-        {
-            self.score_batch(f, c, k);
-        }
+        with_avx2(
+            #[inline(always)]
+            || {
+                for ((f, c), k) in features
+                    .chunks(BATCH)
+                    .zip(cost.chunks_mut(BATCH))
+                    .zip(comp.chunks_mut(BATCH))
+                {
+                    self.score_batch(f, c, k);
+                }
+            },
+        );
     }
 
+    #[inline(always)]
     fn score_batch(&self, features: &[Feature], cost: &mut [f32], comp: &mut [u8]) {
         let n = features.len();
         let z = planes(features);

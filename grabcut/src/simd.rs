@@ -10,6 +10,28 @@
 
 use crate::feature::Feature;
 
+/// Runs `f` compiled for AVX2 when the CPU has it, else as built (SSE2 on the
+/// baseline x86-64 target). The lane loops are plain `f32`/`u32` arithmetic
+/// and selections, without fused multiply-adds (Rust never contracts `a * b +
+/// c`), so both versions give bit-identical results; AVX2 only does twice the
+/// lanes per instruction. `f` and what it calls must be `#[inline(always)]`
+/// for the AVX2 code generation to reach them.
+#[inline(always)]
+pub(crate) fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
 /// All ones if `c`, else zero.
 #[inline(always)]
 pub(crate) fn mask(c: bool) -> u32 {
