@@ -275,6 +275,27 @@ mod tests {
         assert!(l.iter().step_by(2).all(|&x| x == l[0]));
     }
 
+    /// The branch-free seeding update equals `dist2` bit for bit, with and
+    /// without depth on either side.
+    #[test]
+    fn seeding_update_equals_dist2() {
+        let mut s = crate::rng::SplitMix64::new(9);
+        let pts: Vec<Feature> = (0..1000)
+            .map(|i| {
+                let mut v = || (s.next_f64() * 255.0) as f32;
+                [v(), v(), v(), if i % 3 == 0 { f32::NAN } else { v() * 3.7 }]
+            })
+            .collect();
+        for c in [[10.0, 200.0, 30.5, 400.25], [1.0, 2.0, 3.0, f32::NAN]] {
+            let mut nearest = vec![5000.0f64; pts.len()];
+            with_avx2(|| lower_nearest(&pts, &c, &mut nearest));
+            for (p, &n) in pts.iter().zip(&nearest) {
+                let d = dist2(p, &c);
+                assert_eq!(n.to_bits(), if d < 5000.0 { d } else { 5000.0 }.to_bits());
+            }
+        }
+    }
+
     #[test]
     fn fewer_distinct_points_than_k() {
         let pts = vec![[5.0, 5.0, 5.0, f32::NAN]; 10];

@@ -267,6 +267,34 @@ mod tests {
             .collect()
     }
 
+    /// The AVX2 build of the lane loops (where the CPU has it) gives the same
+    /// bits as the baseline build.
+    #[test]
+    fn avx2_and_baseline_agree_bit_for_bit() {
+        for depth in [false, true] {
+            let train = features(600, depth, 3);
+            let assign: Vec<u8> = (0..train.len()).map(|i| (i % 5) as u8).collect();
+            let gmm = Gmm::from_samples(&train, &assign, 5).unwrap();
+            let test = features(777, depth, 5);
+            for term in [DataTerm::Mixture, DataTerm::BestComponent] {
+                let s = Scorer::new(&gmm, term);
+                let (mut c1, mut k1) = (vec![0.0f32; test.len()], vec![0u8; test.len()]);
+                s.score(&test, &mut c1, &mut k1);
+                let (mut c2, mut k2) = (vec![0.0f32; test.len()], vec![0u8; test.len()]);
+                for ((f, c), k) in test
+                    .chunks(BATCH)
+                    .zip(c2.chunks_mut(BATCH))
+                    .zip(k2.chunks_mut(BATCH))
+                {
+                    s.score_batch(f, c, k); // compiled for the baseline target
+                }
+                assert_eq!(k1, k2);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&c1), bits(&c2), "{term:?}, depth {depth}");
+            }
+        }
+    }
+
     #[test]
     fn exp_and_ln_match_libm() {
         for i in 0..=36_000 {
