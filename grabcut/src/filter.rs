@@ -83,41 +83,50 @@ where
     // Lanes of fixed-size arrays read best with indices.
     #[allow(clippy::needless_range_loop)]
     let row = |y: usize, dst: &mut [u8]| {
-        for x0 in (0..w as usize).step_by(LANES) {
-            let n = LANES.min(w as usize - x0);
-            // Index of the run's first pixel in the planes, less the window's
-            // offset of the (-radius, -radius) corner.
-            let corner = y * pw + x0;
-            let centre = corner + r * pw + r;
-            let mut c = [[0i32; LANES]; 3];
-            for (ck, plane) in c.iter_mut().zip([pr, pg, pb]) {
-                ck.copy_from_slice(&plane[centre..centre + LANES]);
-            }
-            let mut acc = [[0.0f32; LANES]; 4];
-            for &(off, ws) in &taps {
-                let at = corner + off;
-                let (qr, qg, qb) = (
-                    &pr[at..at + LANES],
-                    &pg[at..at + LANES],
-                    &pb[at..at + LANES],
-                );
-                for l in 0..LANES {
-                    let l1 =
-                        (qr[l] - c[0][l]).abs() + (qg[l] - c[1][l]).abs() + (qb[l] - c[2][l]).abs();
-                    let wt = ws * lut[(l1 as usize).min(767)];
-                    acc[0][l] += wt * qr[l] as f32;
-                    acc[1][l] += wt * qg[l] as f32;
-                    acc[2][l] += wt * qb[l] as f32;
-                    acc[3][l] += wt;
+        // Compiled for AVX2 where the CPU has it: the same bytes (no fused
+        // multiply-adds in the lanes' arithmetic).
+        crate::simd::with_avx2(
+            #[inline(always)]
+            || {
+                for x0 in (0..w as usize).step_by(LANES) {
+                    let n = LANES.min(w as usize - x0);
+                    // Index of the run's first pixel in the planes, less the window's
+                    // offset of the (-radius, -radius) corner.
+                    let corner = y * pw + x0;
+                    let centre = corner + r * pw + r;
+                    let mut c = [[0i32; LANES]; 3];
+                    for (ck, plane) in c.iter_mut().zip([pr, pg, pb]) {
+                        ck.copy_from_slice(&plane[centre..centre + LANES]);
+                    }
+                    let mut acc = [[0.0f32; LANES]; 4];
+                    for &(off, ws) in &taps {
+                        let at = corner + off;
+                        let (qr, qg, qb) = (
+                            &pr[at..at + LANES],
+                            &pg[at..at + LANES],
+                            &pb[at..at + LANES],
+                        );
+                        for l in 0..LANES {
+                            let l1 = (qr[l] - c[0][l]).abs()
+                                + (qg[l] - c[1][l]).abs()
+                                + (qb[l] - c[2][l]).abs();
+                            let wt = ws * lut[(l1 as usize).min(767)];
+                            acc[0][l] += wt * qr[l] as f32;
+                            acc[1][l] += wt * qg[l] as f32;
+                            acc[2][l] += wt * qb[l] as f32;
+                            acc[3][l] += wt;
+                        }
+                    }
+                    for l in 0..n {
+                        let o = 3 * (x0 + l);
+                        for k in 0..3 {
+                            dst[o + k] =
+                                (acc[k][l] / acc[3][l]).round_ties_even().clamp(0.0, 255.0) as u8;
+                        }
+                    }
                 }
-            }
-            for l in 0..n {
-                let o = 3 * (x0 + l);
-                for k in 0..3 {
-                    dst[o + k] = (acc[k][l] / acc[3][l]).round_ties_even().clamp(0.0, 255.0) as u8;
-                }
-            }
-        }
+            },
+        );
     };
     let stride = 3 * w as usize;
     #[cfg(feature = "rayon")]
