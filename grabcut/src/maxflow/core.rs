@@ -33,6 +33,11 @@ pub(crate) const ORPHAN: u32 = u32::MAX - 2;
 /// Largest usable index (arcs and nodes): the three above are reserved.
 pub(crate) const MAX_INDEX: u64 = (u32::MAX - 3) as u64;
 
+/// The clock's last round before the time stamps are reset: the range of a
+/// u32, or a few hundred rounds in this crate's own tests, which so run the
+/// reset thousands of times.
+const TIME_LIMIT: u32 = if cfg!(test) { 300 } else { u32::MAX - 1 };
+
 const IS_SINK: u8 = 1;
 const MARKED: u8 = 2;
 
@@ -443,9 +448,17 @@ impl<C: Capacity> Core<C> {
     }
 
     fn tick(&mut self) {
-        if self.time == u32::MAX - 1 {
-            // Time stamps only say "fresh in this round"; resetting them all is safe.
-            self.nodes.iter_mut().for_each(|n| n.ts = 0);
+        if self.time >= TIME_LIMIT {
+            // Growth re-parents a node `j` to a tree neighbour `i` when
+            // `ts_j <= ts_i` and `dist_j > dist_i`. That never makes a cycle
+            // because along every tree arc, child to parent, the stamp grows,
+            // or stays and the distance does not grow. Zeroing the stamps alone
+            // would break this (old distances under equal stamps): a cycle, and
+            // an endless walk. Zeroing the distances too keeps it.
+            self.nodes.iter_mut().for_each(|n| {
+                n.ts = 0;
+                n.dist = 0;
+            });
             self.time = 0;
         }
         self.time += 1;

@@ -650,3 +650,75 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The capacity of the cut the graph reports: source links of sink-side
+    /// nodes, sink links of source-side nodes, edges from the source side to
+    /// the sink side.
+    fn cut_capacity(g: &GridGraph<i64>) -> i64 {
+        let sides: Vec<Segment> = g.segments().collect();
+        let mut cut = 0;
+        for (i, &side) in sides.iter().enumerate() {
+            let node = NodeId(i as u32);
+            let (cs, ct) = g.terminal_capacities(node).unwrap();
+            cut += if side == Segment::Source { ct } else { cs };
+            for dir in (0..g.connectivity().directions().len()).step_by(2) {
+                let Ok((to, back)) = g.neighbor_capacities(node, dir) else {
+                    continue; // off the grid
+                };
+                let (dx, dy, _) = g.connectivity().directions()[dir];
+                let (w, _, _) = g.dimensions();
+                let j = (i as i64 + dx + dy * i64::from(w)) as usize;
+                match (side, sides[j]) {
+                    (Segment::Source, Segment::Sink) => cut += to,
+                    (Segment::Sink, Segment::Source) => cut += back,
+                    _ => {}
+                }
+            }
+        }
+        cut
+    }
+
+    /// This crate's tests reset the solver's clock every few hundred rounds
+    /// (`TIME_LIMIT`): fresh and reused solves, whole and in parts, must still
+    /// end with a flow equal to their cut's capacity (so both are optimal).
+    /// Before the distances were reset with the stamps, growth could close a
+    /// cycle in a tree here, and the next walk up it never ended.
+    #[test]
+    fn clock_resets_keep_solves_exact() {
+        let mut r = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |m: i64| {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r % (m as u64 + 1)) as i64
+        };
+        for (w, h, conn) in [
+            (70u32, 60u32, GridConnectivity::Eight),
+            (160, 130, GridConnectivity::Four),
+        ] {
+            let mut g = GridGraph::<i64>::new_2d(w, h, conn).unwrap();
+            let n = (w * h) as usize;
+            for i in 0..n as u32 {
+                for dir in (0..conn.directions().len()).step_by(2) {
+                    let (c, rc) = (next(20), next(20));
+                    // Off-grid edges are refused: skipped.
+                    let _ = g.set_neighbor_capacities(NodeId(i), dir, c, rc);
+                }
+            }
+            for round in 0..3 {
+                for i in (round..n).step_by(1 + round) {
+                    let (a, b) = ((next(60) - 40).max(0), (next(60) - 40).max(0));
+                    g.set_terminal_capacities(NodeId(i as u32), a, b).unwrap();
+                }
+                let f = g.maxflow().unwrap();
+                assert!(f > 0);
+                assert_eq!(cut_capacity(&g), f, "{conn:?} {w}x{h}, solve {round}");
+            }
+            assert!(n < PARTS_MIN_NODES || g.split_layers().is_some());
+        }
+    }
+}
