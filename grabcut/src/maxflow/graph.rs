@@ -5,8 +5,8 @@
 //! sister and its residual. With i32 capacities that is 12 bytes an arc, plus 2 for
 //! the edge-to-arc map and 4 for the edge's original capacities (so an edge can
 //! later be set to new absolute capacities): 18 against BK 3.04's 32. A node takes
-//! 20 bytes of search state, 4 for its first arc and 8 for its original terminal
-//! capacities (32 with i32), against BK's 48.
+//! 16 bytes of search state, 4 for its first arc and 8 for its original terminal
+//! capacities (28 with i32), against BK's 48.
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
