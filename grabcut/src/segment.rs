@@ -592,6 +592,45 @@ fn grown_by_one(b: Rect, width: u32, height: u32) -> Rect {
     Rect::new(x0, y0, x1 - x0, y1 - y0)
 }
 
+/// The component of every pixel outside `skip` (all pixels when `None`)
+/// under its own side's mixture, written to `comp`; returns the sum of their
+/// region costs. (A function of its own, so that it can run beside a cut.)
+fn assign_own_side(
+    features: &[Feature],
+    labels: &[Label],
+    comp: &mut [u8],
+    w: usize,
+    (bg, fg): &(Scorer, Scorer),
+    skip: Option<Rect>,
+) -> f64 {
+    let parts = crate::parallel::map_chunks_mut(comp, |start, out| {
+        let m = out.len();
+        let mut cost = vec![0.0f32; m];
+        let (mut fg_cost, mut fg_comp) = (vec![0.0f32; m], vec![0u8; m]);
+        let mut e = 0.0f64;
+        for (a, b) in row_runs(start, start + m, w, skip) {
+            let (o, r) = (a - start, b - start);
+            let n_fg = labels[a..b].iter().filter(|l| l.is_foreground()).count();
+            let first = if n_fg == b - a { &fg } else { &bg };
+            first.score(&features[a..b], &mut cost[o..r], &mut out[o..r]);
+            if n_fg > 0 && n_fg < b - a {
+                // A run with both labels (a mask initialisation): score it
+                // under the foreground model too and take each pixel's own.
+                fg.score(&features[a..b], &mut fg_cost[o..r], &mut fg_comp[o..r]);
+                for j in o..r {
+                    if labels[start + j].is_foreground() {
+                        cost[j] = fg_cost[j];
+                        out[j] = fg_comp[j];
+                    }
+                }
+            }
+            e += cost[o..r].iter().map(|&c| f64::from(c)).sum::<f64>();
+        }
+        e
+    });
+    parts.into_iter().sum()
+}
+
 /// Region costs of both labels, and their best components, for a box pixel
 /// (as the batched scorer computes them, in f32; sums are taken in f64).
 #[derive(Debug, Clone, Copy)]
@@ -724,35 +763,16 @@ impl State {
 
     /// The component of every pixel outside `skip` (all pixels when `None`)
     /// under its own side's mixture; returns the sum of their region costs.
-    fn assign_own_side(&mut self, (bg, fg): &(Scorer, Scorer), skip: Option<Rect>) -> f64 {
-        let (features, labels) = (&self.features, &self.labels);
+    fn assign_own_side(&mut self, scorers: &(Scorer, Scorer), skip: Option<Rect>) -> f64 {
         let w = self.width as usize;
-        let parts = crate::parallel::map_chunks_mut(&mut self.comp, |start, out| {
-            let m = out.len();
-            let mut cost = vec![0.0f32; m];
-            let (mut fg_cost, mut fg_comp) = (vec![0.0f32; m], vec![0u8; m]);
-            let mut e = 0.0f64;
-            for (a, b) in row_runs(start, start + m, w, skip) {
-                let (o, r) = (a - start, b - start);
-                let n_fg = labels[a..b].iter().filter(|l| l.is_foreground()).count();
-                let first = if n_fg == b - a { &fg } else { &bg };
-                first.score(&features[a..b], &mut cost[o..r], &mut out[o..r]);
-                if n_fg > 0 && n_fg < b - a {
-                    // A run with both labels (a mask initialisation): score it
-                    // under the foreground model too and take each pixel's own.
-                    fg.score(&features[a..b], &mut fg_cost[o..r], &mut fg_comp[o..r]);
-                    for j in o..r {
-                        if labels[start + j].is_foreground() {
-                            cost[j] = fg_cost[j];
-                            out[j] = fg_comp[j];
-                        }
-                    }
-                }
-                e += cost[o..r].iter().map(|&c| f64::from(c)).sum::<f64>();
-            }
-            e
-        });
-        parts.into_iter().sum()
+        assign_own_side(
+            &self.features,
+            &self.labels,
+            &mut self.comp,
+            w,
+            scorers,
+            skip,
+        )
     }
 
     /// Both mixtures prepared for batched scoring.
@@ -938,7 +958,6 @@ impl State {
             //    and of the fixed label for the other pixels, under the current models.
             let scorers = self.scorers(p.data_term);
             let costs = self.box_costs(&scorers, bbox);
-            let outside = self.assign_own_side(&scorers, Some(bbox));
             let unary_box = |labels: &[Label]| -> f64 {
                 rows()
                     .map(|(q, i)| {
@@ -950,17 +969,7 @@ impl State {
                     })
                     .sum::<f64>()
             };
-            let e_before = outside + unary_box(&self.labels) + boundary;
-            if let Some((e_last, bg, fg)) = &last
-                && e_before > *e_last
-            {
-                // The refit raised the energy (possible with mixture costs): undo
-                // it and stop.
-                self.bg = bg.clone();
-                self.fg = fg.clone();
-                self.converged = true;
-                return Ok(());
-            }
+            let unary_before = unary_box(&self.labels);
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
@@ -992,7 +1001,26 @@ impl State {
                 }
             });
             graph.set_all_terminal_capacities(&tlinks)?;
-            graph.maxflow()?;
+            // Beside the cut, the other pixels' components and costs under the
+            // same models (they do not depend on the cut; the cut's second core
+            // is often idle).
+            let (features, comp) = (&self.features, &mut self.comp);
+            let (solved, outside) = crate::parallel::join(
+                || graph.maxflow(),
+                || assign_own_side(features, labels, comp, width, &scorers, Some(bbox)),
+            );
+            let e_before = outside + unary_before + boundary;
+            if let Some((e_last, bg, fg)) = &last
+                && e_before > *e_last
+            {
+                // The refit raised the energy (possible with mixture costs): undo
+                // it and stop (the cut is not used).
+                self.bg = bg.clone();
+                self.fg = fg.clone();
+                self.converged = true;
+                return Ok(());
+            }
+            solved?;
             let before = self.labels.clone();
             {
                 let mut sides = graph.segments();
