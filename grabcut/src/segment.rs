@@ -631,6 +631,45 @@ fn assign_own_side(
     parts.into_iter().sum()
 }
 
+/// Boundary energy of `labels` (a `w` x `h` image) over the pairs with at
+/// least one pixel in `b` (Eq. 4). A function of its own, so that it can run
+/// beside a cut.
+fn boundary_in_box(
+    labels: &[Label],
+    weights: &Weights,
+    features: &[Feature],
+    (w, h): (usize, usize),
+    steps: &[(i64, i64, f64)],
+    b: Rect,
+) -> f64 {
+    let (x0, y0) = (b.x as usize, b.y as usize);
+    let (bw, bh) = (b.width as usize, b.height as usize);
+    let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
+    // Forward steps reach one row down and one column either side: the rows
+    // from y0 - 1 and the columns x0 - 1 ..= x1 + 1 hold every such pair.
+    let first_row = y0.saturating_sub(1);
+    let cols = x0.saturating_sub(1)..(x0 + bw + 1).min(w);
+    let parts = map_blocks(y0 + bh - first_row, ROW_BLOCK, |a, e| {
+        let mut sum = 0.0;
+        for y in first_row + a..first_row + e {
+            for x in cols.clone() {
+                let fi = labels[y * w + x].is_foreground();
+                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+                    let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
+                        continue;
+                    };
+                    if (inside(x, y) || inside(nx, ny)) && fi != labels[ny * w + nx].is_foreground()
+                    {
+                        sum += weights.of(features, x, y, s);
+                    }
+                }
+            }
+        }
+        sum
+    });
+    parts.into_iter().sum()
+}
+
 /// Region costs of both labels, and their best components, for a box pixel
 /// (as the batched scorer computes them, in f32; sums are taken in f64).
 #[derive(Debug, Clone, Copy)]
@@ -820,35 +859,9 @@ impl State {
 
     /// Boundary energy of the pairs with at least one pixel in `b` (Eq. 4).
     fn boundary_in_box(&self, p: &GrabCutParams, b: Rect) -> f64 {
+        let dims = (self.width as usize, self.height as usize);
         let steps = forward_steps(p.neighbourhood);
-        let (w, h) = (self.width as usize, self.height as usize);
-        let (x0, y0) = (b.x as usize, b.y as usize);
-        let (bw, bh) = (b.width as usize, b.height as usize);
-        let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
-        // Forward steps reach one row down and one column either side: the rows
-        // from y0 - 1 and the columns x0 - 1 ..= x1 + 1 hold every such pair.
-        let first_row = y0.saturating_sub(1);
-        let cols = x0.saturating_sub(1)..(x0 + bw + 1).min(w);
-        let parts = map_blocks(y0 + bh - first_row, ROW_BLOCK, |a, e| {
-            let mut sum = 0.0;
-            for y in first_row + a..first_row + e {
-                for x in cols.clone() {
-                    let fi = self.labels[y * w + x].is_foreground();
-                    for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-                        let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
-                            continue;
-                        };
-                        if (inside(x, y) || inside(nx, ny))
-                            && fi != self.labels[ny * w + nx].is_foreground()
-                        {
-                            sum += self.weights.of(&self.features, x, y, s);
-                        }
-                    }
-                }
-            }
-            sum
-        });
-        parts.into_iter().sum()
+        boundary_in_box(&self.labels, &self.weights, &self.features, dims, steps, b)
     }
 
     /// Boundary term of the current labels over the whole image (Eq. 4).
@@ -941,9 +954,6 @@ impl State {
             self.converged = true;
             return Ok(());
         };
-        // Pairs away from the box never change: their boundary energy is a constant.
-        self.boundary_const = 0.0;
-        self.boundary_const = self.boundary_energy(p) - self.boundary_in_box(p, bbox);
         let (bw, width) = (bbox.width as usize, self.width as usize);
         let row_of = |r: usize| box_to_image(bbox, width, r * bw);
         // The box's rows, as ranges of box pixels and of image pixels.
@@ -951,7 +961,8 @@ impl State {
             (0..bbox.height as usize)
                 .map(move |r| (r * bw..(r + 1) * bw, row_of(r)..row_of(r) + bw))
         };
-        let mut boundary = self.boundary(p);
+        // The boundary energy of the labels: set beside the first cut.
+        let mut boundary = f64::NAN;
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for the box,
@@ -1005,10 +1016,31 @@ impl State {
             // same models (they do not depend on the cut; the cut's second core
             // is often idle).
             let (features, comp) = (&self.features, &mut self.comp);
-            let (solved, outside) = crate::parallel::join(
+            let (weights, height) = (&self.weights, self.height as usize);
+            let first = boundary.is_nan();
+            let (solved, (outside, initial)) = crate::parallel::join(
                 || graph.maxflow(),
-                || assign_own_side(features, labels, comp, width, &scorers, Some(bbox)),
+                || {
+                    let outside =
+                        assign_own_side(features, labels, comp, width, &scorers, Some(bbox));
+                    // Before the first cut: pairs away from the box never change, so
+                    // their boundary energy is a constant.
+                    let initial = first.then(|| {
+                        let steps = forward_steps(p.neighbourhood);
+                        let in_box = |b| {
+                            boundary_in_box(labels, weights, features, (width, height), steps, b)
+                        };
+                        let whole = in_box(Rect::new(0, 0, width as u32, height as u32));
+                        let near = in_box(bbox);
+                        (whole - near, near)
+                    });
+                    (outside, initial)
+                },
             );
+            if let Some((constant, in_box)) = initial {
+                self.boundary_const = constant;
+                boundary = constant + in_box;
+            }
             let e_before = outside + unary_before + boundary;
             if let Some((e_last, bg, fg)) = &last
                 && e_before > *e_last
