@@ -86,7 +86,16 @@ impl<C: Capacity> Node<C> {
 }
 
 /// Per-node and per-arc state of the algorithm.
+///
+/// Aligned to 128 bytes (two cache lines, the unit the L2 prefetcher pairs):
+/// the bands of a solve in parts are `Core`s side by side in one `Vec`, each
+/// solved by its own thread, and their hot fields (the clock, the active
+/// queue, the arrays' headers) written millions of times a second. Unaligned,
+/// the end of one and the start of the next could share a line, which then
+/// bounced between the cores: measured, 1M-node grids solved 1.1-1.6x slower
+/// depending on where the allocator happened to put the `Vec`.
 #[derive(Debug, Clone)]
+#[repr(align(128))]
 pub(crate) struct Core<C: Capacity> {
     pub(crate) nodes: Vec<Node<C>>,
     /// Residual capacity per arc.
