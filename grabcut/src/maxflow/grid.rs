@@ -689,13 +689,8 @@ mod tests {
     /// cycle in a tree here, and the next walk up it never ended.
     #[test]
     fn clock_resets_keep_solves_exact() {
-        let mut r = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move |m: i64| {
-            r ^= r << 13;
-            r ^= r >> 7;
-            r ^= r << 17;
-            (r % (m as u64 + 1)) as i64
-        };
+        let mut rng = crate::rng::SplitMix64::new(0x2545_f491_4f6c_dd1d);
+        let mut next = move |m: i64| (rng.next_u64() % (m as u64 + 1)) as i64;
         for (w, h, conn) in [
             (70u32, 60u32, GridConnectivity::Eight),
             (160, 130, GridConnectivity::Four),
