@@ -962,7 +962,7 @@ impl State {
                 .map(move |r| (r * bw..(r + 1) * bw, row_of(r)..row_of(r) + bw))
         };
         // The boundary energy of the labels: set beside the first cut.
-        let mut boundary = f64::NAN;
+        let mut boundary = 0.0;
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for the box,
@@ -1017,7 +1017,7 @@ impl State {
             // is often idle).
             let (features, comp) = (&self.features, &mut self.comp);
             let (weights, height) = (&self.weights, self.height as usize);
-            let first = boundary.is_nan();
+            let first = self.energies.is_empty();
             let (solved, (outside, initial)) = crate::parallel::join(
                 || graph.maxflow(),
                 || {
