@@ -213,8 +213,8 @@ pub struct GrabCutParams {
     pub depth_feature: DepthFeature,
     /// Largest image accepted, pixels (4096 x 4096 = 16 777 216). Larger images
     /// are refused up front with [`Error::ImageTooLarge`]: GrabCut holds about
-    /// 100 bytes a pixel (features, labels, the graph), so this bounds its memory
-    /// (measured peak: see the crate README).
+    /// 76 bytes a pixel at its peak (features, labels, the graph), so this
+    /// bounds its memory (measured: see the crate README).
     pub max_pixels: u64,
 }
 
@@ -606,7 +606,8 @@ fn assign_own_side(
     let parts = crate::parallel::map_chunks_mut(comp, |start, out| {
         let m = out.len();
         let mut cost = vec![0.0f32; m];
-        let (mut fg_cost, mut fg_comp) = (vec![0.0f32; m], vec![0u8; m]);
+        // Only runs with both labels (a mask initialisation) need these.
+        let (mut fg_cost, mut fg_comp) = (Vec::new(), Vec::new());
         let mut e = 0.0f64;
         for (a, b) in row_runs(start, start + m, w, skip) {
             let (o, r) = (a - start, b - start);
@@ -616,6 +617,8 @@ fn assign_own_side(
             if n_fg > 0 && n_fg < b - a {
                 // A run with both labels (a mask initialisation): score it
                 // under the foreground model too and take each pixel's own.
+                fg_cost.resize(m, 0.0f32);
+                fg_comp.resize(m, 0u8);
                 fg.score(&features[a..b], &mut fg_cost[o..r], &mut fg_comp[o..r]);
                 for j in o..r {
                     if labels[start + j].is_foreground() {
@@ -681,7 +684,6 @@ struct BoxCost {
 }
 
 struct State {
-    boundary_const: f64,
     width: u32,
     height: u32,
     features: Vec<Feature>,
@@ -743,7 +745,6 @@ impl State {
         let weights = Weights::new(&features, width, height, p, use_depth, region);
         let comp = vec![0u8; n];
         let mut state = Self {
-            boundary_const: 0.0,
             width,
             height,
             features,
@@ -848,25 +849,11 @@ impl State {
         (sb, sf)
     }
 
-    /// Boundary term of the current labels: the constant part away from the box
-    /// plus the pairs touching it.
-    fn boundary(&self, p: &GrabCutParams) -> f64 {
-        match self.bbox {
-            Some(b) => self.boundary_const + self.boundary_in_box(p, b),
-            None => self.boundary_energy(p),
-        }
-    }
-
     /// Boundary energy of the pairs with at least one pixel in `b` (Eq. 4).
     fn boundary_in_box(&self, p: &GrabCutParams, b: Rect) -> f64 {
         let dims = (self.width as usize, self.height as usize);
         let steps = forward_steps(p.neighbourhood);
         boundary_in_box(&self.labels, &self.weights, &self.features, dims, steps, b)
-    }
-
-    /// Boundary term of the current labels over the whole image (Eq. 4).
-    fn boundary_energy(&self, p: &GrabCutParams) -> f64 {
-        self.boundary_in_box(p, Rect::new(0, 0, self.width, self.height))
     }
 
     /// The graph over the box of free pixels, with its n-links; hard neighbours
@@ -961,8 +948,9 @@ impl State {
             (0..bbox.height as usize)
                 .map(move |r| (r * bw..(r + 1) * bw, row_of(r)..row_of(r) + bw))
         };
-        // The boundary energy of the labels: set beside the first cut.
-        let mut boundary = 0.0;
+        // The boundary energy of the labels, and its part from the pairs away
+        // from the box (which never changes): both set beside the first cut.
+        let (mut boundary, mut boundary_const) = (0.0, 0.0);
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for the box,
@@ -1038,7 +1026,7 @@ impl State {
                 },
             );
             if let Some((constant, in_box)) = initial {
-                self.boundary_const = constant;
+                boundary_const = constant;
                 boundary = constant + in_box;
             }
             let e_before = outside + unary_before + boundary;
@@ -1068,7 +1056,7 @@ impl State {
                 }
             }
             let boundary_before = boundary;
-            boundary = self.boundary(p);
+            boundary = boundary_const + self.boundary_in_box(p, bbox);
             let mut e = outside + unary_box(&self.labels) + boundary;
             if e > e_before {
                 // The integer cut missed the exact optimum: keep the old labels.
