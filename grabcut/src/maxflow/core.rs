@@ -55,8 +55,8 @@ pub(crate) trait Topology {
 /// The state of one node, kept together: growth and adoption read all of it.
 /// 16 bytes with i32 capacities, four to a cache line: augmentation and
 /// adoption walk whole tree paths, one dependent load a node, and on GrabCut
-/// graphs of 0.1-1 M nodes 16-byte nodes took 0.92-0.96x the solve time of
-/// 20-byte ones (a u32 stamp and a u16 distance).
+/// graphs of 0.24-1.05 M nodes 16-byte nodes took 0.92-0.96x the solve time
+/// of 20-byte ones (a u32 stamp and a u16 distance).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Node<C> {
     /// The arc to the parent, or `NONE`, `TERMINAL`, `ORPHAN`.
@@ -92,8 +92,8 @@ impl<C: Capacity> Node<C> {
 /// solved by its own thread, and their hot fields (the clock, the active
 /// queue, the arrays' headers) written millions of times a second. Unaligned,
 /// the end of one and the start of the next could share a line, which then
-/// bounced between the cores: measured, 1M-node grids solved 1.1-1.6x slower
-/// depending on where the allocator happened to put the `Vec`.
+/// bounced between the cores: measured, 1M-node grids (4-, 8-connected, 3-D)
+/// solved 1.2-1.3x slower when one more small allocation came first.
 #[derive(Debug, Clone)]
 #[repr(align(128))]
 pub(crate) struct Core<C: Capacity> {
@@ -145,6 +145,7 @@ impl<C: Capacity> Core<C> {
         self.nodes.capacity() * std::mem::size_of::<Node<C>>()
             + self.rcap.capacity() * std::mem::size_of::<C>()
             + self.orphans.capacity() * 4
+            + self.path.capacity() * std::mem::size_of::<(u32, u32, u32)>()
             + self.marked.capacity() * 4
     }
 
