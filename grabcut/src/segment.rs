@@ -573,8 +573,22 @@ fn grid_dir(dx: i64, dy: i64) -> usize {
         (1, 0) => 0,
         (0, 1) => 2,
         (1, 1) => 4,
+        (1, -1) => 6,
         _ => 7, // (-1, 1)
     }
+}
+
+/// `v`, one value per box pixel in row order (`bw` wide, `bh` high), in the
+/// graph's node order: the graph holds the box transposed (see
+/// [`State::build_graph`]).
+fn transposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
+    let mut out = vec![T::default(); v.len()];
+    for_chunks_mut(&mut out, |start, chunk| {
+        for (g, o) in (start..).zip(chunk) {
+            *o = v[(g % bh) * bw + g / bh];
+        }
+    });
+    out
 }
 
 /// The index, in an image `width` wide, of pixel `q` of box `b` (counted
@@ -869,7 +883,13 @@ impl State {
             Neighbourhood::Four => GridConnectivity::Four,
             Neighbourhood::Eight => GridConnectivity::Eight,
         };
-        let mut g = GridGraph::<i32>::new_2d(bbox.width, bbox.height, conn)?;
+        // The graph holds the box transposed, its rows the box's columns: a
+        // large graph's solve is split in two bands of rows, here the box's
+        // left and right halves. A photo's content is layered top to bottom
+        // (sky, object, table or ground), so its top and bottom halves differ far
+        // more in how hard they are to cut than its left and right halves,
+        // around an object boxed in the middle (the cut is the same either way).
+        let mut g = GridGraph::<i32>::new_2d(bbox.height, bbox.width, conn)?;
         let steps = forward_steps(p.neighbourhood);
         let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
         // n-links: the pairs inside the box, per direction, row by row in parallel.
@@ -888,7 +908,7 @@ impl State {
                     }
                 }
             });
-            g.set_all_neighbor_capacities(grid_dir(dx, dy), &caps)?;
+            g.set_all_neighbor_capacities(grid_dir(dy, dx), &transposed(&caps, bw, bh))?;
         }
         // Pairs with one pixel outside the box (where the outside pixel is hard:
         // cutting the pair costs its weight exactly when the box pixel takes the
@@ -941,7 +961,7 @@ impl State {
             self.converged = true;
             return Ok(());
         };
-        let (bw, width) = (bbox.width as usize, self.width as usize);
+        let (bw, bh, width) = (bbox.width as usize, bbox.height as usize, self.width as usize);
         let row_of = |r: usize| box_to_image(bbox, width, r * bw);
         // The box's rows, as ranges of box pixels and of image pixels.
         let rows = move || {
@@ -999,7 +1019,7 @@ impl State {
                     }
                 }
             });
-            graph.set_all_terminal_capacities(&tlinks)?;
+            graph.set_all_terminal_capacities(&transposed(&tlinks, bw, bh))?;
             // Beside the cut, the other pixels' components and costs under the
             // same models (they do not depend on the cut; the cut's second core
             // is often idle).
@@ -1042,17 +1062,14 @@ impl State {
             }
             solved?;
             let before = self.labels.clone();
-            {
-                let mut sides = graph.segments();
-                for (_, i) in rows() {
-                    for (l, side) in self.labels[i].iter_mut().zip(sides.by_ref()) {
-                        if l.is_free() {
-                            *l = match side {
-                                Segment::Sink => Label::ProbablyBackground,
-                                Segment::Source => Label::ProbablyForeground,
-                            };
-                        }
-                    }
+            // The graph's nodes run down the box's columns.
+            for (g, side) in graph.segments().enumerate() {
+                let l = &mut self.labels[row_of(g % bh) + g / bh];
+                if l.is_free() {
+                    *l = match side {
+                        Segment::Sink => Label::ProbablyBackground,
+                        Segment::Source => Label::ProbablyForeground,
+                    };
                 }
             }
             let boundary_before = boundary;
