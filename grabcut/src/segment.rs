@@ -961,7 +961,11 @@ impl State {
             self.converged = true;
             return Ok(());
         };
-        let (bw, bh, width) = (bbox.width as usize, bbox.height as usize, self.width as usize);
+        let (bw, bh, width) = (
+            bbox.width as usize,
+            bbox.height as usize,
+            self.width as usize,
+        );
         let row_of = |r: usize| box_to_image(bbox, width, r * bw);
         // The box's rows, as ranges of box pixels and of image pixels.
         let rows = move || {
@@ -992,34 +996,34 @@ impl State {
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
+            // In the graph's node order (down the box's columns); freed before
+            // the cut.
             let mut tlinks = vec![(0i32, 0i32); costs.len()];
             for_chunks_mut(&mut tlinks, |start, out| {
-                for (q0, q1) in row_runs(start, start + out.len(), bw, None) {
-                    let i0 = box_to_image(bbox, width, q0);
-                    let run = out[q0 - start..q1 - start].iter_mut();
-                    let inputs = costs[q0..q1].iter().zip(&folded[q0..q1]);
-                    for ((t, (c, &(fs, ft))), l) in run.zip(inputs).zip(&labels[i0..]) {
-                        let (cb, cf) = (f64::from(c.cb), f64::from(c.cf));
-                        let (src, snk) = match *l {
-                            Label::Background => (0.0, lambda),
-                            Label::Foreground => (lambda, 0.0),
-                            _ => {
-                                let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
-                                let m = cb.min(cf);
-                                // Source side = foreground: cutting source -> p (p
-                                // in the background) costs D_bg, p -> sink D_fg.
-                                if m.is_finite() {
-                                    (cb - m, cf - m)
-                                } else {
-                                    (0.0, 0.0)
-                                }
+                for (g, t) in (start..).zip(out) {
+                    let (r, c) = (g % bh, g / bh);
+                    let (cost, (fs, ft)) = (costs[r * bw + c], folded[r * bw + c]);
+                    let (cb, cf) = (f64::from(cost.cb), f64::from(cost.cf));
+                    let (src, snk) = match labels[row_of(r) + c] {
+                        Label::Background => (0.0, lambda),
+                        Label::Foreground => (lambda, 0.0),
+                        _ => {
+                            let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                            let m = cb.min(cf);
+                            // Source side = foreground: cutting source -> p (p
+                            // in the background) costs D_bg, p -> sink D_fg.
+                            if m.is_finite() {
+                                (cb - m, cf - m)
+                            } else {
+                                (0.0, 0.0)
                             }
-                        };
-                        *t = (to_capacity(src + ft), to_capacity(snk + fs));
-                    }
+                        }
+                    };
+                    *t = (to_capacity(src + ft), to_capacity(snk + fs));
                 }
             });
-            graph.set_all_terminal_capacities(&transposed(&tlinks, bw, bh))?;
+            graph.set_all_terminal_capacities(&tlinks)?;
+            drop(tlinks);
             // Beside the cut, the other pixels' components and costs under the
             // same models (they do not depend on the cut; the cut's second core
             // is often idle).
