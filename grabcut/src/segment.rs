@@ -888,7 +888,8 @@ impl State {
         // left and right halves. A photo's content is layered top to bottom
         // (sky, object, table or ground), so its top and bottom halves differ far
         // more in how hard they are to cut than its left and right halves,
-        // around an object boxed in the middle (the cut is the same either way).
+        // around an object boxed in the middle (the cut is the same either way;
+        // measured in the crate README).
         let mut g = GridGraph::<i32>::new_2d(bbox.height, bbox.width, conn)?;
         let steps = forward_steps(p.neighbourhood);
         let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
