@@ -1165,3 +1165,109 @@ impl State {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+    use image::RgbImage;
+
+    /// The first cut minimises the GrabCut energy under the models it is made
+    /// with: its energy is the least over every labelling of the box, found by
+    /// trying them all, to within the rounding of the integer capacities. This
+    /// checks the graph as built: n-links in every direction of the (transposed)
+    /// grid, the neighbours outside the box folded into t-links, and the t-links.
+    #[test]
+    fn first_cut_minimises_the_energy_over_every_labelling() {
+        let mut rng = SplitMix64::new(0x9e37_79b9_7f4a_7c15);
+        let configs = [
+            (5u32, 3u32, Neighbourhood::Eight),
+            (3, 5, Neighbourhood::Eight),
+            (4, 4, Neighbourhood::Four),
+        ];
+        for (bw, bh, neighbourhood) in configs {
+            for instance in 0..6 {
+                let (w, h) = (bw + 4, bh + 2);
+                let b = Rect::new(2, 1, bw, bh);
+                let in_box =
+                    |x: u32, y: u32| (b.x..b.x + bw).contains(&x) && (b.y..b.y + bh).contains(&y);
+                // A stroke of sure foreground just left of the box; the rest of
+                // the outside sure background; the box free.
+                let stroke = |x: u32, y: u32| x == b.x - 1 && (b.y..b.y + bh).contains(&y);
+                let mask = GrayImage::from_fn(w, h, |x, y| {
+                    Luma([if in_box(x, y) {
+                        3
+                    } else {
+                        u8::from(stroke(x, y))
+                    }])
+                });
+                // Two close colours with noise (the stroke's more often in the
+                // box): weak t-links, so that the n-links decide.
+                let img =
+                    RgbImage::from_fn(w, h, |x, y| {
+                        let share = if stroke(x, y) {
+                            10
+                        } else if in_box(x, y) {
+                            6
+                        } else {
+                            1
+                        };
+                        let base = if rng.next_u64() % 10 < share {
+                            [130, 100, 100]
+                        } else {
+                            [100, 100, 130]
+                        };
+                        image::Rgb(base.map(|c: i32| {
+                            (c + (rng.next_u64() % 61) as i32 - 30).clamp(0, 255) as u8
+                        }))
+                    });
+                let mut p = GrabCutParams::default().with_max_iterations(1);
+                p.neighbourhood = neighbourhood;
+                p.seed = instance;
+                let labels = initial_labels(Init::Mask(&mask), w, h).unwrap();
+                let feats = features(&img, None::<Depth<'_, Vec<u16>>>, &p, &labels).unwrap();
+                let mut st = State::new(w, h, feats, labels, &p).unwrap();
+                let scorers = st.scorers(p.data_term);
+                let costs = st.box_costs(&scorers, b);
+                let mut comp = st.comp.clone();
+                let outside = assign_own_side(
+                    &st.features,
+                    &st.labels,
+                    &mut comp,
+                    w as usize,
+                    &scorers,
+                    Some(b),
+                );
+                let steps = forward_steps(neighbourhood);
+                let whole = Rect::new(0, 0, w, h);
+                let dims = (w as usize, h as usize);
+                let n = (bw * bh) as usize;
+                let mut trial = st.labels.clone();
+                let mut least = f64::INFINITY;
+                for set in 0..1u32 << n {
+                    let mut unary = 0.0;
+                    for q in 0..n {
+                        let fg = set >> q & 1 == 1;
+                        trial[box_to_image(b, w as usize, q)] = if fg {
+                            Label::ProbablyForeground
+                        } else {
+                            Label::ProbablyBackground
+                        };
+                        unary += f64::from(if fg { costs[q].cf } else { costs[q].cb });
+                    }
+                    let boundary =
+                        boundary_in_box(&trial, &st.weights, &st.features, dims, steps, whole);
+                    least = least.min(outside + unary + boundary);
+                }
+                st.run(&p).unwrap();
+                let e = st.energies[0];
+                // Every capacity is rounded by at most half a unit.
+                let slack = (n * (steps.len() * 2 + 2)) as f64 * 0.5 / CAPACITY_SCALE;
+                assert!(
+                    e <= least + slack && e >= least - 1e-9,
+                    "{bw}x{bh} {neighbourhood:?} #{instance}: cut energy {e}, least {least}"
+                );
+            }
+        }
+    }
+}
