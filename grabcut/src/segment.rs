@@ -53,6 +53,8 @@ use crate::weights::{Weights, forward_steps, step};
 pub const CAPACITY_SCALE: f64 = 1000.0;
 /// Rows per block of the row-parallel loops.
 const ROW_BLOCK: usize = 16;
+/// Columns per block of [`transposed`].
+const TRANSPOSE_COLUMNS: usize = 16;
 /// Largest t-link difference kept, in energy units (beyond it the pixel's side
 /// is certain anyway).
 const TLINK_CLAMP: f64 = 1000.0;
@@ -578,17 +580,44 @@ fn grid_dir(dx: i64, dy: i64) -> usize {
     }
 }
 
-/// `v`, one value per box pixel in row order (`bw` wide, `bh` high), in the
-/// graph's node order: the graph holds the box transposed (see
-/// [`State::build_graph`]).
-fn transposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
-    let mut out = vec![T::default(); v.len()];
-    for_chunks_mut(&mut out, |start, chunk| {
-        for (g, o) in (start..).zip(chunk) {
-            *o = v[(g % bh) * bw + g / bh];
+/// `f(r, c)` for every pixel of a box `bw` wide and `bh` high (row `r`,
+/// column `c`), in the graph's node order, down the columns: the graph holds
+/// the box transposed (see [`State::build_graph`]). Blocks of
+/// [`TRANSPOSE_COLUMNS`] columns run in parallel, each row by row, so that
+/// what `f` reads along a row and what is written down the columns stay in
+/// cache.
+fn transposed_with<T, F>(bw: usize, bh: usize, f: F) -> Vec<T>
+where
+    T: Copy + Default + Send,
+    F: Fn(usize, usize) -> T + Sync + Send,
+{
+    let mut out = vec![T::default(); bw * bh];
+    let mut blocks: Vec<(usize, &mut [T])> = out
+        .chunks_mut(bh * TRANSPOSE_COLUMNS)
+        .enumerate()
+        .map(|(j, block)| (j * TRANSPOSE_COLUMNS, block))
+        .collect();
+    crate::parallel::map_each_mut(&mut blocks, |(c0, block)| {
+        let columns = block.len() / bh;
+        for r in 0..bh {
+            for c in 0..columns {
+                block[c * bh + r] = f(r, *c0 + c);
+            }
         }
     });
     out
+}
+
+/// `v`, one value per box pixel in row order (`bw` wide, `bh` high), in the
+/// graph's node order ([`transposed_with`]).
+fn transposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
+    transposed_with(bw, bh, |r, c| v[r * bw + c])
+}
+
+/// The inverse of [`transposed`]: values in the graph's node order back in the
+/// box's row order.
+fn untransposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
+    transposed(v, bh, bw)
 }
 
 /// The index, in an image `width` wide, of pixel `q` of box `b` (counted
@@ -997,31 +1026,26 @@ impl State {
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
-            // In the graph's node order (down the box's columns); freed before
-            // the cut.
-            let mut tlinks = vec![(0i32, 0i32); costs.len()];
-            for_chunks_mut(&mut tlinks, |start, out| {
-                for (g, t) in (start..).zip(out) {
-                    let (r, c) = (g % bh, g / bh);
-                    let (cost, (fs, ft)) = (costs[r * bw + c], folded[r * bw + c]);
-                    let (cb, cf) = (f64::from(cost.cb), f64::from(cost.cf));
-                    let (src, snk) = match labels[row_of(r) + c] {
-                        Label::Background => (0.0, lambda),
-                        Label::Foreground => (lambda, 0.0),
-                        _ => {
-                            let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
-                            let m = cb.min(cf);
-                            // Source side = foreground: cutting source -> p (p
-                            // in the background) costs D_bg, p -> sink D_fg.
-                            if m.is_finite() {
-                                (cb - m, cf - m)
-                            } else {
-                                (0.0, 0.0)
-                            }
+            // In the graph's node order; freed before the cut.
+            let tlinks = transposed_with(bw, bh, |r, c| {
+                let (cost, (fs, ft)) = (costs[r * bw + c], folded[r * bw + c]);
+                let (cb, cf) = (f64::from(cost.cb), f64::from(cost.cf));
+                let (src, snk) = match labels[row_of(r) + c] {
+                    Label::Background => (0.0, lambda),
+                    Label::Foreground => (lambda, 0.0),
+                    _ => {
+                        let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                        let m = cb.min(cf);
+                        // Source side = foreground: cutting source -> p (p
+                        // in the background) costs D_bg, p -> sink D_fg.
+                        if m.is_finite() {
+                            (cb - m, cf - m)
+                        } else {
+                            (0.0, 0.0)
                         }
-                    };
-                    *t = (to_capacity(src + ft), to_capacity(snk + fs));
-                }
+                    }
+                };
+                (to_capacity(src + ft), to_capacity(snk + fs))
             });
             graph.set_all_terminal_capacities(&tlinks)?;
             drop(tlinks);
@@ -1068,13 +1092,18 @@ impl State {
             solved?;
             let before = self.labels.clone();
             // The graph's nodes run down the box's columns.
-            for (g, side) in graph.segments().enumerate() {
-                let l = &mut self.labels[row_of(g % bh) + g / bh];
-                if l.is_free() {
-                    *l = match side {
-                        Segment::Sink => Label::ProbablyBackground,
-                        Segment::Source => Label::ProbablyForeground,
-                    };
+            let sink: Vec<bool> = graph.segments().map(|s| s == Segment::Sink).collect();
+            let sink = untransposed(&sink, bw, bh);
+            for ((q, i), sink) in rows().zip(sink.chunks(bw)) {
+                debug_assert_eq!(q.len(), sink.len());
+                for (l, &sink) in self.labels[i].iter_mut().zip(sink) {
+                    if l.is_free() {
+                        *l = if sink {
+                            Label::ProbablyBackground
+                        } else {
+                            Label::ProbablyForeground
+                        };
+                    }
                 }
             }
             let boundary_before = boundary;
