@@ -676,13 +676,19 @@ fn large_grids_solved_in_parts_equal_the_general_graph() {
             let (_, _, c, rc) = s.edges[k];
             assert!(ru >= 0 && rv >= 0 && ru + rv == c + rc, "{conn:?} edge {k}");
         }
-        // Reused solves (in parts too) after changes of terminals and edges.
+        // Reused solves (in parts too) after changes of terminals and edges;
+        // in round 1 the terminals are set all at once (in parallel blocks).
         for round in 0..3 {
             for i in (round..n).step_by(5) {
                 let (a, b) = ((next(40) - 30).max(0), (next(40) - 30).max(0));
                 s.terminals[i] = (a, b);
-                grid.set_terminal_capacities(NodeId::new(i as u32), a, b)
-                    .unwrap();
+                if round != 1 {
+                    grid.set_terminal_capacities(NodeId::new(i as u32), a, b)
+                        .unwrap();
+                }
+            }
+            if round == 1 {
+                grid.set_all_terminal_capacities(&s.terminals).unwrap();
             }
             for k in (round..edges.len()).step_by(7) {
                 let (u, dir) = edges[k];

@@ -75,6 +75,15 @@ pub(crate) struct Node<C> {
 }
 
 impl<C: Capacity> Node<C> {
+    #[inline]
+    fn terminal_change_matters(&self, tr: C) -> bool {
+        let n = self;
+        if tr == C::ZERO {
+            return n.parent == TERMINAL;
+        }
+        n.parent != TERMINAL || (tr < C::ZERO) != (n.flags & IS_SINK != 0)
+    }
+
     const FREE: Self = Self {
         parent: NONE,
         next: NONE,
@@ -190,11 +199,7 @@ impl<C: Capacity> Core<C> {
     /// last solve left no path between the trees, such a node opens none.
     #[inline]
     fn terminal_change_matters(&self, i: u32, tr: C) -> bool {
-        let n = &self.nodes[i as usize];
-        if tr == C::ZERO {
-            return n.parent == TERMINAL;
-        }
-        n.parent != TERMINAL || (tr < C::ZERO) != (n.flags & IS_SINK != 0)
+        self.nodes[i as usize].terminal_change_matters(tr)
     }
 
     /// Sets node `i`'s terminal capacities to `source` and `sink` (checked),
@@ -221,29 +226,62 @@ impl<C: Capacity> Core<C> {
     /// `cs [i in T] + ct [i in S]`, and `(cs, ct) = (m + max(tr, 0), m + max(-tr, 0))`
     /// with `m = min(cs, ct)`, so `m` is a constant of every cut.
     pub(crate) fn add_terminal(&mut self, i: u32, source: C, sink: C) -> Result<()> {
-        let overflow = || Error::Overflow {
-            what: "a terminal capacity",
-            ty: std::any::type_name::<C>(),
-        };
-        let tr = self.nodes[i as usize].tr;
-        let (cs, ct) = if tr > C::ZERO {
-            (source.checked_add(tr).ok_or_else(overflow)?, sink)
-        } else {
-            (source, sink.checked_sub(tr).ok_or_else(overflow)?)
-        };
-        let m = if cs < ct { cs } else { ct };
-        let new_tr = cs.checked_sub(ct).ok_or_else(overflow)?;
-        // The solver negates residuals (a sink link's is -tr): i32::MIN and
-        // i64::MIN have no negation. Found by the maxflow_graph fuzz target.
-        C::ZERO.checked_sub(new_tr).ok_or_else(overflow)?;
-        self.flow = C::flow_add(self.flow, m).ok_or(Error::Overflow {
-            what: "the flow",
-            ty: std::any::type_name::<C>(),
-        })?;
+        let (new_tr, m) = terminal_sum(self.nodes[i as usize].tr, source, sink)?;
+        self.flow = C::flow_add(self.flow, m).ok_or(flow_overflow::<C>())?;
         self.nodes[i as usize].tr = new_tr;
         if self.terminal_change_matters(i, new_tr) {
             self.mark(i);
         }
+        Ok(())
+    }
+
+    /// [`Core::set_terminals`] over a range of a core's nodes, `nodes` (its
+    /// nodes from `base` on) with their current capacities `current`, so that
+    /// ranges can be set in parallel: each item `(i, source, sink)` is the
+    /// `i`-th node of the range. Returns the flow folded in and the nodes to
+    /// mark (by index in the core, in item order), for [`Core::add_terminal_changes`],
+    /// and the first error, where the range stopped.
+    pub(crate) fn set_terminals_in(
+        nodes: &mut [Node<C>],
+        current: &mut [(C, C)],
+        (base, solved): (u32, bool),
+        items: impl Iterator<Item = (usize, C, C)>,
+    ) -> (C::Flow, Vec<u32>, Result<()>) {
+        let mut flow = C::ZERO_FLOW;
+        let mut marks = Vec::new();
+        let mut set = |i: usize, source: C, sink: C| -> Result<()> {
+            super::check_capacity(source, "a source link")?;
+            super::check_capacity(sink, "a sink link")?;
+            let (s0, t0) = current[i];
+            let (new_tr, m) = terminal_sum(nodes[i].tr, source.sub(s0), sink.sub(t0))?;
+            flow = C::flow_add(flow, m).ok_or(flow_overflow::<C>())?;
+            let n = &mut nodes[i];
+            n.tr = new_tr;
+            // As `Core::mark`: only after a solve, and once.
+            if solved && n.terminal_change_matters(new_tr) && n.flags & MARKED == 0 {
+                n.flags |= MARKED;
+                marks.push(base + i as u32);
+            }
+            current[i] = (source, sink);
+            Ok(())
+        };
+        let mut done = Ok(());
+        for (i, source, sink) in items {
+            if let Err(e) = set(i, source, sink) {
+                done = Err(e);
+                break;
+            }
+        }
+        (flow, marks, done)
+    }
+
+    /// Takes in what [`Core::set_terminals_in`] did to a range of nodes.
+    ///
+    /// # Errors
+    /// [`Error::Overflow`] if the total flow does not fit.
+    pub(crate) fn add_terminal_changes(&mut self, flow: C::Flow, marks: Vec<u32>) -> Result<()> {
+        self.flow = C::flow_sum(self.flow, flow).ok_or(flow_overflow::<C>())?;
+        self.marked.extend(marks);
         Ok(())
     }
 
@@ -867,6 +905,35 @@ impl<C: Capacity> Core<C> {
                 self.set_orphan_rear(j);
             }
         }
+    }
+}
+
+/// A node's new terminal residual and the constant folded into the flow after
+/// `source` and `sink` are added to its terminal links (see
+/// [`Core::add_terminal`]), or an overflow.
+fn terminal_sum<C: Capacity>(tr: C, source: C, sink: C) -> Result<(C, C)> {
+    let overflow = || Error::Overflow {
+        what: "a terminal capacity",
+        ty: std::any::type_name::<C>(),
+    };
+    let (cs, ct) = if tr > C::ZERO {
+        (source.checked_add(tr).ok_or_else(overflow)?, sink)
+    } else {
+        (source, sink.checked_sub(tr).ok_or_else(overflow)?)
+    };
+    let m = if cs < ct { cs } else { ct };
+    let new_tr = cs.checked_sub(ct).ok_or_else(overflow)?;
+    // The solver negates residuals (a sink link's is -tr): i32::MIN and
+    // i64::MIN have no negation. Found by the maxflow_graph fuzz target.
+    C::ZERO.checked_sub(new_tr).ok_or_else(overflow)?;
+    Ok((new_tr, m))
+}
+
+/// The error of a flow that does not fit its type.
+fn flow_overflow<C: Capacity>() -> Error {
+    Error::Overflow {
+        what: "the flow",
+        ty: std::any::type_name::<C>(),
     }
 }
 

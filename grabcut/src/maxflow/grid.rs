@@ -390,12 +390,14 @@ impl<C: Capacity> GridGraph<C> {
     /// Sets the terminal capacities of every node, in node order: `caps` holds
     /// one `(source, sink)` per node. The same as calling
     /// [`MaxFlow::set_terminal_capacities`] node by node, without its per-node
-    /// index arithmetic (a GrabCut iteration sets them all).
+    /// index arithmetic (a GrabCut iteration sets them all), and in parallel
+    /// over blocks of rows (the result is the same with any number of threads).
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] if `caps` is not one pair per node; as
-    /// [`MaxFlow::set_terminal_capacities`] otherwise (nodes before the failing
-    /// one keep their new capacities).
+    /// [`MaxFlow::set_terminal_capacities`] otherwise, the first in node order.
+    /// Each node then has either its old capacities or its new ones (the blocks
+    /// of rows after the failing node's may have been set): set them again.
     pub fn set_all_terminal_capacities(&mut self, caps: &[(C, C)]) -> Result<()> {
         if caps.len() != self.node_count() {
             return Err(Error::InvalidParameter {
@@ -403,11 +405,44 @@ impl<C: Capacity> GridGraph<C> {
                 value: caps.len() as f64,
             });
         }
-        for (p, &(source, sink)) in self.padded_indices().zip(caps) {
-            self.core
-                .set_terminals(p, &mut self.terminals[p as usize], source, sink)?;
+        let [w, h, d] = self.dims.map(|v| v as usize);
+        let index = self.padded_indexer();
+        let row_start = |r: usize| index(0, (r % h) as u32, (r / h) as u32) as usize;
+        let solved = self.core.solves > 0;
+        // Blocks of whole rows (row r = y + h z), each with the padded range from
+        // its first row's start to its last row's end, in order.
+        let per = (TERMINAL_BLOCK_NODES / w).max(1);
+        let mut blocks = Vec::new();
+        let (mut nodes, mut current) = (&mut self.core.nodes[..], &mut self.terminals[..]);
+        let mut taken = 0;
+        for r0 in (0..h * d).step_by(per) {
+            let r1 = (r0 + per).min(h * d);
+            let (p0, p1) = (row_start(r0), row_start(r1 - 1) + w);
+            let (_, rest) = std::mem::take(&mut nodes).split_at_mut(p0 - taken);
+            let (block, rest) = rest.split_at_mut(p1 - p0);
+            nodes = rest;
+            let (_, rest) = std::mem::take(&mut current).split_at_mut(p0 - taken);
+            let (block_current, rest) = rest.split_at_mut(p1 - p0);
+            current = rest;
+            taken = p1;
+            blocks.push((p0, r0..r1, block, block_current));
         }
-        Ok(())
+        let done = crate::parallel::map_each_mut(&mut blocks, |(p0, rows, block, current)| {
+            let p0 = *p0;
+            let items = rows.clone().flat_map(|r| {
+                let start = row_start(r) - p0;
+                (0..w).map(move |x| (start + x, caps[r * w + x].0, caps[r * w + x].1))
+            });
+            Core::set_terminals_in(block, current, (p0 as u32, solved), items)
+        });
+        let mut first_error = Ok(());
+        for (flow, marks, result) in done {
+            self.core.add_terminal_changes(flow, marks)?;
+            if first_error.is_ok() {
+                first_error = result;
+            }
+        }
+        first_error
     }
 
     /// The side of every node, in node order.
@@ -472,6 +507,8 @@ impl<C: Capacity> GridGraph<C> {
     }
 }
 
+/// Nodes per block of [`GridGraph::set_all_terminal_capacities`] (whole rows).
+const TERMINAL_BLOCK_NODES: usize = 1 << 14;
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
 const PARTS_MIN_NODES: usize = 1 << 14;
 /// Parts a large grid's solves are split into (by size alone, never by the
