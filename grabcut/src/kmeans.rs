@@ -60,7 +60,18 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
     // k-means++: first centre uniform, then each new one with probability
     // proportional to the squared distance to the nearest chosen centre.
     let mut centres: Vec<Feature> = vec![points[(rng.next_u64() % n as u64) as usize]];
-    let mut nearest: Vec<f64> = points.iter().map(|p| dist2(p, &centres[0])).collect();
+    // Distances to the nearest centre: to the first, as `lower_nearest` from
+    // infinity (the same bits as `dist2`, vectorised).
+    let mut nearest = vec![f64::INFINITY; n];
+    let lower = |nearest: &mut [f64], c: &Feature| {
+        for_chunks_mut(nearest, |start, out| {
+            with_avx2(
+                #[inline(always)]
+                || lower_nearest(&points[start..start + out.len()], c, out),
+            );
+        });
+    };
+    lower(&mut nearest, &centres[0]);
     while centres.len() < k {
         let total: f64 = nearest.iter().sum();
         if total <= 0.0 {
@@ -76,12 +87,7 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
             r -= d;
         }
         let c = points[pick];
-        for_chunks_mut(&mut nearest, |start, out| {
-            with_avx2(
-                #[inline(always)]
-                || lower_nearest(&points[start..start + out.len()], &c, out),
-            );
-        });
+        lower(&mut nearest, &c);
         centres.push(c);
     }
     let mut labels = vec![0u8; n];
