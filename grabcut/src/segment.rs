@@ -1011,16 +1011,22 @@ impl State {
             //    and of the fixed label for the other pixels, under the current models.
             let scorers = self.scorers(p.data_term);
             let costs = self.box_costs(&scorers, bbox);
+            // Row sums in parallel, added in row order (the bits of a serial sum).
             let unary_box = |labels: &[Label]| -> f64 {
-                rows()
-                    .map(|(q, i)| {
-                        costs[q]
-                            .iter()
-                            .zip(&labels[i])
-                            .map(|(c, l)| f64::from(if l.is_foreground() { c.cf } else { c.cb }))
-                            .sum::<f64>()
-                    })
-                    .sum::<f64>()
+                let row_sums = map_blocks(bh, ROW_BLOCK, |a, e| {
+                    rows()
+                        .skip(a)
+                        .take(e - a)
+                        .map(|(q, i)| {
+                            costs[q]
+                                .iter()
+                                .zip(&labels[i])
+                                .map(|(c, l)| f64::from(if l.is_foreground() { c.cf } else { c.cb }))
+                                .sum::<f64>()
+                        })
+                        .collect::<Vec<f64>>()
+                });
+                row_sums.iter().flatten().sum::<f64>()
             };
             let unary_before = unary_box(&self.labels);
             // 2. t-links and the cut, re-solved from the previous flow and trees.
