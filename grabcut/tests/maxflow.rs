@@ -708,3 +708,60 @@ fn large_grids_solved_in_parts_equal_the_general_graph() {
         assert_eq!(grid.maxflow_fresh().unwrap(), f2);
     }
 }
+
+/// The bulk setters, in parallel blocks of rows, build the same graph as the
+/// node-by-node ones: every edge's capacities and the flow, on 2-D and 3-D
+/// grids of several blocks.
+#[test]
+fn bulk_setters_equal_node_by_node() {
+    let mut r = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move |m: i64| {
+        r ^= r << 13;
+        r ^= r >> 7;
+        r ^= r << 17;
+        (r % (m as u64 + 1)) as i64
+    };
+    let cases = [
+        (GridConnectivity::Four, 150u32, 250u32, 1u32),
+        (GridConnectivity::Eight, 97, 301, 1),
+        (GridConnectivity::Six, 30, 41, 29),
+    ];
+    for (conn, w, h, d) in cases {
+        let new = || {
+            if conn == GridConnectivity::Six {
+                GridGraph::<i64>::new_3d(w, h, d).unwrap()
+            } else {
+                GridGraph::<i64>::new_2d(w, h, conn).unwrap()
+            }
+        };
+        let (mut bulk, mut single) = (new(), new());
+        let n = (w * h * d) as usize;
+        for dir in (0..conn.directions().len()).step_by(2) {
+            let caps: Vec<i64> = (0..n).map(|_| next(12)).collect();
+            bulk.set_all_neighbor_capacities(dir, &caps).unwrap();
+            for (i, &c) in caps.iter().enumerate() {
+                // Off-grid edges are refused one by one and ignored in bulk.
+                let _ = single.set_neighbor_capacities(NodeId::new(i as u32), dir, c, c);
+            }
+        }
+        let terminals: Vec<(i64, i64)> = (0..n)
+            .map(|_| ((next(40) - 30).max(0), (next(40) - 30).max(0)))
+            .collect();
+        bulk.set_all_terminal_capacities(&terminals).unwrap();
+        for (i, &(a, b)) in terminals.iter().enumerate() {
+            single.set_terminal_capacities(NodeId::new(i as u32), a, b).unwrap();
+        }
+        for i in 0..n as u32 {
+            for dir in 0..conn.directions().len() {
+                let (x, y) = (
+                    bulk.neighbor_capacities(NodeId::new(i), dir).ok(),
+                    single.neighbor_capacities(NodeId::new(i), dir).ok(),
+                );
+                assert_eq!(x, y, "{conn:?} node {i} direction {dir}");
+            }
+        }
+        let f = single.maxflow().unwrap();
+        assert!(f > 0);
+        assert_eq!(bulk.maxflow().unwrap(), f, "{conn:?}");
+    }
+}

@@ -307,11 +307,14 @@ impl<C: Capacity> GridGraph<C> {
     /// [`GridGraph::set_neighbor_capacities`] node by node with `(c, c)`,
     /// without its per-node index arithmetic (GrabCut's n-links).
     ///
+    /// Before the first solve, blocks of rows are set in parallel (the same
+    /// graph with any number of threads).
+    ///
     /// # Errors
     /// [`Error::NoSuchDirection`]; [`Error::InvalidParameter`] if `caps` is not
     /// one per node; [`Error::InvalidCapacity`] or [`Error::Overflow`] as
-    /// [`GridGraph::set_neighbor_capacities`] (nodes before the failing one
-    /// keep their new capacities).
+    /// [`GridGraph::set_neighbor_capacities`], the first in node order. Each
+    /// edge then has either its old capacities or its new ones: set them again.
     pub fn set_all_neighbor_capacities(&mut self, dir: usize, caps: &[C]) -> Result<()> {
         let dirs = self.connectivity.directions();
         let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
@@ -323,6 +326,9 @@ impl<C: Capacity> GridGraph<C> {
                 name: "edge capacities (one per node)",
                 value: caps.len() as f64,
             });
+        }
+        if self.core.solves == 0 {
+            return self.set_fresh_neighbor_capacities(dir, (dx, dy, dz), caps);
         }
         let [w, h, d] = self.dims.map(i64::from);
         let k = dirs.len();
@@ -354,6 +360,69 @@ impl<C: Capacity> GridGraph<C> {
             }
         }
         Ok(())
+    }
+
+    /// [`GridGraph::set_all_neighbor_capacities`] before the first solve, when
+    /// an edge is just its two arcs: every node sets, in its own arcs, the one
+    /// in `dir` and the one back from its neighbour the other way (the sister
+    /// of that neighbour's arc in `dir`), so blocks of rows write apart and run
+    /// in parallel.
+    fn set_fresh_neighbor_capacities(
+        &mut self,
+        dir: usize,
+        (dx, dy, dz): (i64, i64, i64),
+        caps: &[C],
+    ) -> Result<()> {
+        let [w, h, d] = self.dims.map(|v| v as usize);
+        let k = self.connectivity.directions().len();
+        let index = self.padded_indexer();
+        let row_start = |r: usize| index(0, (r % h) as u32, (r / h) as u32) as usize;
+        let on_grid = |x: i64, y: i64, z: i64| {
+            (0..w as i64).contains(&x) && (0..h as i64).contains(&y) && (0..d as i64).contains(&z)
+        };
+        let per = (BLOCK_NODES / w).max(1);
+        let mut blocks = Vec::new();
+        let (mut rcap, mut original) = (&mut self.core.rcap[..], &mut self.original[..]);
+        let mut taken = 0;
+        for r0 in (0..h * d).step_by(per) {
+            let r1 = (r0 + per).min(h * d);
+            let (p0, p1) = (row_start(r0), row_start(r1 - 1) + w);
+            let (_, rest) = std::mem::take(&mut rcap).split_at_mut((p0 - taken) * k);
+            let (block, rest) = rest.split_at_mut((p1 - p0) * k);
+            rcap = rest;
+            let (_, rest) = std::mem::take(&mut original).split_at_mut((p0 - taken) * k);
+            let (block_original, rest) = rest.split_at_mut((p1 - p0) * k);
+            original = rest;
+            taken = p1;
+            blocks.push((p0, r0..r1, block, block_original));
+        }
+        let done = crate::parallel::map_each_mut(&mut blocks, |(p0, rows, rcap, original)| {
+            let mut first = Ok(());
+            for r in rows.clone() {
+                let (y, z) = ((r % h) as i64, (r / h) as i64);
+                let start = (row_start(r) - *p0) * k;
+                for x in 0..w as i64 {
+                    let arcs = start + x as usize * k;
+                    let mut set = |slot: usize, c: C| match check_edge_pair(c, c, "a grid edge") {
+                        Ok(()) => (rcap[arcs + slot], original[arcs + slot]) = (c, c),
+                        Err(e) => {
+                            if first.is_ok() {
+                                first = Err(e);
+                            }
+                        }
+                    };
+                    if on_grid(x + dx, y + dy, z + dz) {
+                        set(dir, caps[r * w + x as usize]);
+                    }
+                    if on_grid(x - dx, y - dy, z - dz) {
+                        let q = ((z - dz) as usize * h + (y - dy) as usize) * w + (x - dx) as usize;
+                        set(dir ^ 1, caps[q]);
+                    }
+                }
+            }
+            first
+        });
+        done.into_iter().collect()
     }
 
     /// Sets arc `a` to `cap` and its sister `s` to `rev_cap` (checked by the
@@ -411,7 +480,7 @@ impl<C: Capacity> GridGraph<C> {
         let solved = self.core.solves > 0;
         // Blocks of whole rows (row r = y + h z), each with the padded range from
         // its first row's start to its last row's end, in order.
-        let per = (TERMINAL_BLOCK_NODES / w).max(1);
+        let per = (BLOCK_NODES / w).max(1);
         let mut blocks = Vec::new();
         let (mut nodes, mut current) = (&mut self.core.nodes[..], &mut self.terminals[..]);
         let mut taken = 0;
@@ -507,8 +576,8 @@ impl<C: Capacity> GridGraph<C> {
     }
 }
 
-/// Nodes per block of [`GridGraph::set_all_terminal_capacities`] (whole rows).
-const TERMINAL_BLOCK_NODES: usize = 1 << 14;
+/// Nodes per block of the parallel setters (whole rows).
+const BLOCK_NODES: usize = 1 << 14;
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
 const PARTS_MIN_NODES: usize = 1 << 14;
 /// Parts a large grid's solves are split into (by size alone, never by the
