@@ -922,23 +922,16 @@ impl State {
         let mut g = GridGraph::<i32>::new_2d(bbox.height, bbox.width, conn)?;
         let steps = forward_steps(p.neighbourhood);
         let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
-        // n-links: the pairs inside the box, per direction, row by row in parallel.
+        // n-links: the pairs inside the box, per direction, in the graph's order.
         for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-            let mut caps = vec![0i32; bw * bh];
-            for_chunks_mut(&mut caps, |start, out| {
-                for (q0, q1) in row_runs(start, start + out.len(), bw, None) {
-                    let y = y0 + q0 / bw;
-                    let xs = (x0 + q0 % bw..).take(q1 - q0);
-                    for (x, c) in xs.zip(&mut out[q0 - start..q1 - start]) {
-                        if let Some((nx, ny)) = step(x, y, (dx, dy), w, h)
-                            && inside(nx, ny)
-                        {
-                            *c = to_capacity(self.weights.at(x, y)[s]);
-                        }
-                    }
+            let caps = transposed_with(bw, bh, |r, c| {
+                let (x, y) = (x0 + c, y0 + r);
+                match step(x, y, (dx, dy), w, h) {
+                    Some((nx, ny)) if inside(nx, ny) => to_capacity(self.weights.at(x, y)[s]),
+                    _ => 0,
                 }
             });
-            g.set_all_neighbor_capacities(grid_dir(dy, dx), &transposed(&caps, bw, bh))?;
+            g.set_all_neighbor_capacities(grid_dir(dy, dx), &caps)?;
         }
         // Pairs with one pixel outside the box (where the outside pixel is hard:
         // cutting the pair costs its weight exactly when the box pixel takes the
@@ -1021,7 +1014,9 @@ impl State {
                             costs[q]
                                 .iter()
                                 .zip(&labels[i])
-                                .map(|(c, l)| f64::from(if l.is_foreground() { c.cf } else { c.cb }))
+                                .map(|(c, l)| {
+                                    f64::from(if l.is_foreground() { c.cf } else { c.cb })
+                                })
                                 .sum::<f64>()
                         })
                         .collect::<Vec<f64>>()

@@ -749,7 +749,9 @@ fn bulk_setters_equal_node_by_node() {
             .collect();
         bulk.set_all_terminal_capacities(&terminals).unwrap();
         for (i, &(a, b)) in terminals.iter().enumerate() {
-            single.set_terminal_capacities(NodeId::new(i as u32), a, b).unwrap();
+            single
+                .set_terminal_capacities(NodeId::new(i as u32), a, b)
+                .unwrap();
         }
         for i in 0..n as u32 {
             for dir in 0..conn.directions().len() {
