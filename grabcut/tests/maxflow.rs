@@ -601,30 +601,39 @@ fn a_terminal_residual_of_i32_min_is_an_overflow_not_a_wrong_flow() {
     assert!(g.maxflow().is_ok());
 }
 
+/// Uniform draws in `0..=m` from a xorshift generator seeded with `r`.
+fn xorshift(mut r: u64) -> impl FnMut(i64) -> i64 {
+    move |m: i64| {
+        r ^= r << 13;
+        r ^= r >> 7;
+        r ^= r << 17;
+        (r % (m as u64 + 1)) as i64
+    }
+}
+
+/// An empty `w` x `h` (x `d` with [`GridConnectivity::Six`]) grid.
+fn new_grid(conn: GridConnectivity, w: u32, h: u32, d: u32) -> GridGraph<i64> {
+    if conn == GridConnectivity::Six {
+        GridGraph::new_3d(w, h, d).unwrap()
+    } else {
+        GridGraph::new_2d(w, h, conn).unwrap()
+    }
+}
+
 /// A random grid big enough to be solved in parts (2-D 4- and 8-connected, and
 /// 3-D), against the general graph (the same edges): the same flow, a cut of
 /// that capacity, every grid edge's residuals within its capacities; then
 /// reused solves after terminal and edge changes against fresh general graphs.
 #[test]
 fn large_grids_solved_in_parts_equal_the_general_graph() {
-    let mut r = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move |m: i64| {
-        r ^= r << 13;
-        r ^= r >> 7;
-        r ^= r << 17;
-        (r % (m as u64 + 1)) as i64
-    };
+    let mut next = xorshift(0x9e37_79b9_7f4a_7c15u64);
     let cases = [
         (GridConnectivity::Four, 300u32, 240u32, 1u32),
         (GridConnectivity::Eight, 260, 270, 1),
         (GridConnectivity::Six, 42, 40, 44),
     ];
     for (conn, w, h, d) in cases {
-        let mut grid = if conn == GridConnectivity::Six {
-            GridGraph::<i64>::new_3d(w, h, d).unwrap()
-        } else {
-            GridGraph::<i64>::new_2d(w, h, conn).unwrap()
-        };
+        let mut grid = new_grid(conn, w, h, d);
         let n = (w * h * d) as usize;
         assert!(n >= 1 << 14, "the case must be large enough to be split");
         let mut s = Spec {
@@ -714,27 +723,14 @@ fn large_grids_solved_in_parts_equal_the_general_graph() {
 /// grids of several blocks.
 #[test]
 fn bulk_setters_equal_node_by_node() {
-    let mut r = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move |m: i64| {
-        r ^= r << 13;
-        r ^= r >> 7;
-        r ^= r << 17;
-        (r % (m as u64 + 1)) as i64
-    };
+    let mut next = xorshift(0x2545_f491_4f6c_dd1du64);
     let cases = [
         (GridConnectivity::Four, 150u32, 250u32, 1u32),
         (GridConnectivity::Eight, 97, 301, 1),
         (GridConnectivity::Six, 30, 41, 29),
     ];
     for (conn, w, h, d) in cases {
-        let new = || {
-            if conn == GridConnectivity::Six {
-                GridGraph::<i64>::new_3d(w, h, d).unwrap()
-            } else {
-                GridGraph::<i64>::new_2d(w, h, conn).unwrap()
-            }
-        };
-        let (mut bulk, mut single) = (new(), new());
+        let (mut bulk, mut single) = (new_grid(conn, w, h, d), new_grid(conn, w, h, d));
         let n = (w * h * d) as usize;
         for dir in (0..conn.directions().len()).step_by(2) {
             let caps: Vec<i64> = (0..n).map(|_| next(12)).collect();

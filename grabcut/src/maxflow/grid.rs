@@ -380,22 +380,8 @@ impl<C: Capacity> GridGraph<C> {
         let on_grid = |x: i64, y: i64, z: i64| {
             (0..w as i64).contains(&x) && (0..h as i64).contains(&y) && (0..d as i64).contains(&z)
         };
-        let per = (BLOCK_NODES / w).max(1);
-        let mut blocks = Vec::new();
-        let (mut rcap, mut original) = (&mut self.core.rcap[..], &mut self.original[..]);
-        let mut taken = 0;
-        for r0 in (0..h * d).step_by(per) {
-            let r1 = (r0 + per).min(h * d);
-            let (p0, p1) = (row_start(r0), row_start(r1 - 1) + w);
-            let (_, rest) = std::mem::take(&mut rcap).split_at_mut((p0 - taken) * k);
-            let (block, rest) = rest.split_at_mut((p1 - p0) * k);
-            rcap = rest;
-            let (_, rest) = std::mem::take(&mut original).split_at_mut((p0 - taken) * k);
-            let (block_original, rest) = rest.split_at_mut((p1 - p0) * k);
-            original = rest;
-            taken = p1;
-            blocks.push((p0, r0..r1, block, block_original));
-        }
+        let arrays = (&mut self.core.rcap[..], &mut self.original[..]);
+        let mut blocks = row_blocks((w, h * d), row_start, arrays, k);
         let done = crate::parallel::map_each_mut(&mut blocks, |(p0, rows, rcap, original)| {
             let mut first = Ok(());
             for r in rows.clone() {
@@ -478,24 +464,8 @@ impl<C: Capacity> GridGraph<C> {
         let index = self.padded_indexer();
         let row_start = |r: usize| index(0, (r % h) as u32, (r / h) as u32) as usize;
         let solved = self.core.solves > 0;
-        // Blocks of whole rows (row r = y + h z), each with the padded range from
-        // its first row's start to its last row's end, in order.
-        let per = (BLOCK_NODES / w).max(1);
-        let mut blocks = Vec::new();
-        let (mut nodes, mut current) = (&mut self.core.nodes[..], &mut self.terminals[..]);
-        let mut taken = 0;
-        for r0 in (0..h * d).step_by(per) {
-            let r1 = (r0 + per).min(h * d);
-            let (p0, p1) = (row_start(r0), row_start(r1 - 1) + w);
-            let (_, rest) = std::mem::take(&mut nodes).split_at_mut(p0 - taken);
-            let (block, rest) = rest.split_at_mut(p1 - p0);
-            nodes = rest;
-            let (_, rest) = std::mem::take(&mut current).split_at_mut(p0 - taken);
-            let (block_current, rest) = rest.split_at_mut(p1 - p0);
-            current = rest;
-            taken = p1;
-            blocks.push((p0, r0..r1, block, block_current));
-        }
+        let arrays = (&mut self.core.nodes[..], &mut self.terminals[..]);
+        let mut blocks = row_blocks((w, h * d), row_start, arrays, 1);
         let done = crate::parallel::map_each_mut(&mut blocks, |(p0, rows, block, current)| {
             let p0 = *p0;
             let items = rows.clone().flat_map(|r| {
@@ -578,6 +548,39 @@ impl<C: Capacity> GridGraph<C> {
 
 /// Nodes per block of the parallel setters (whole rows).
 const BLOCK_NODES: usize = 1 << 14;
+
+/// A block of [`row_blocks`]: its first padded node, its rows, and its parts
+/// of two arrays.
+type RowBlock<'a, A, B> = (usize, Range<usize>, &'a mut [A], &'a mut [B]);
+
+/// Blocks of whole grid rows (`w` nodes each, `rows` of them, row `r = y + h z`
+/// starting at padded node `row_start(r)`) for the parallel setters: per block,
+/// its first padded node, its rows, and the parts of `a` and `b` (`per` entries
+/// a node, padded layout) from its first row's start to its last row's end,
+/// which are disjoint.
+fn row_blocks<'a, A, B>(
+    (w, rows): (usize, usize),
+    row_start: impl Fn(usize) -> usize,
+    (mut a, mut b): (&'a mut [A], &'a mut [B]),
+    per: usize,
+) -> Vec<RowBlock<'a, A, B>> {
+    let rows_per_block = (BLOCK_NODES / w).max(1);
+    let mut blocks = Vec::new();
+    let mut taken = 0;
+    for r0 in (0..rows).step_by(rows_per_block) {
+        let r1 = (r0 + rows_per_block).min(rows);
+        let (p0, p1) = (row_start(r0), row_start(r1 - 1) + w);
+        let (_, rest) = std::mem::take(&mut a).split_at_mut((p0 - taken) * per);
+        let (block_a, rest) = rest.split_at_mut((p1 - p0) * per);
+        a = rest;
+        let (_, rest) = std::mem::take(&mut b).split_at_mut((p0 - taken) * per);
+        let (block_b, rest) = rest.split_at_mut((p1 - p0) * per);
+        b = rest;
+        taken = p1;
+        blocks.push((p0, r0..r1, block_a, block_b));
+    }
+    blocks
+}
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
 const PARTS_MIN_NODES: usize = 1 << 14;
 /// Parts a large grid's solves are split into (by size alone, never by the
