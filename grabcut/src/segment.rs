@@ -53,7 +53,7 @@ use crate::weights::{Weights, forward_steps, step};
 pub const CAPACITY_SCALE: f64 = 1000.0;
 /// Rows per block of the row-parallel loops.
 const ROW_BLOCK: usize = 16;
-/// Columns per block of [`transposed`].
+/// Columns per block of [`transposed_with`].
 const TRANSPOSE_COLUMNS: usize = 16;
 /// Largest t-link difference kept, in energy units (beyond it the pixel's side
 /// is certain anyway).
@@ -608,16 +608,11 @@ where
     out
 }
 
-/// `v`, one value per box pixel in row order (`bw` wide, `bh` high), in the
-/// graph's node order ([`transposed_with`]).
-fn transposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
-    transposed_with(bw, bh, |r, c| v[r * bw + c])
-}
-
-/// The inverse of [`transposed`]: values in the graph's node order back in the
-/// box's row order.
+/// Values in the graph's node order (down the columns of a box `bw` wide and
+/// `bh` high) back in the box's row order: the graph's `bh`-long rows, as a
+/// `bh` x `bw` block, transposed.
 fn untransposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
-    transposed(v, bh, bw)
+    transposed_with(bh, bw, |r, c| v[r * bh + c])
 }
 
 /// The index, in an image `width` wide, of pixel `q` of box `b` (counted

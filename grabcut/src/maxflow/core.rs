@@ -75,13 +75,13 @@ pub(crate) struct Node<C> {
 }
 
 impl<C: Capacity> Node<C> {
+    /// [`Core::terminal_change_matters`] for this node.
     #[inline]
     fn terminal_change_matters(&self, tr: C) -> bool {
-        let n = self;
         if tr == C::ZERO {
-            return n.parent == TERMINAL;
+            return self.parent == TERMINAL;
         }
-        n.parent != TERMINAL || (tr < C::ZERO) != (n.flags & IS_SINK != 0)
+        self.parent != TERMINAL || (tr < C::ZERO) != (self.flags & IS_SINK != 0)
     }
 
     const FREE: Self = Self {

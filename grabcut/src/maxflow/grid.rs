@@ -313,8 +313,9 @@ impl<C: Capacity> GridGraph<C> {
     /// # Errors
     /// [`Error::NoSuchDirection`]; [`Error::InvalidParameter`] if `caps` is not
     /// one per node; [`Error::InvalidCapacity`] or [`Error::Overflow`] as
-    /// [`GridGraph::set_neighbor_capacities`], the first in node order. Each
-    /// edge then has either its old capacities or its new ones: set them again.
+    /// [`GridGraph::set_neighbor_capacities`] for a capacity that is not valid
+    /// (the first found). Each edge then has either its old capacities or its
+    /// new ones: set them again.
     pub fn set_all_neighbor_capacities(&mut self, dir: usize, caps: &[C]) -> Result<()> {
         let dirs = self.connectivity.directions();
         let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
@@ -581,6 +582,7 @@ fn row_blocks<'a, A, B>(
     }
     blocks
 }
+
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
 const PARTS_MIN_NODES: usize = 1 << 14;
 /// Parts a large grid's solves are split into (by size alone, never by the
