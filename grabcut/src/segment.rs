@@ -1090,8 +1090,7 @@ impl State {
             // The graph's nodes run down the box's columns.
             let sink: Vec<bool> = graph.segments().map(|s| s == Segment::Sink).collect();
             let sink = untransposed(&sink, bw, bh);
-            for ((q, i), sink) in rows().zip(sink.chunks(bw)) {
-                debug_assert_eq!(q.len(), sink.len());
+            for ((_, i), sink) in rows().zip(sink.chunks(bw)) {
                 for (l, &sink) in self.labels[i].iter_mut().zip(sink) {
                     if l.is_free() {
                         *l = if sink {

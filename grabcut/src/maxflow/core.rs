@@ -75,13 +75,56 @@ pub(crate) struct Node<C> {
 }
 
 impl<C: Capacity> Node<C> {
-    /// [`Core::terminal_change_matters`] for this node.
+    /// Whether the node, its terminal residual become `tr`, needs its tree
+    /// repaired (BK 3.04's rule for `mark_node`, a little finer). BK keeps the
+    /// invariant that a tree node has `tr != 0` exactly when its parent is the
+    /// terminal: orphan adoption never looks at `tr`. So a node needs no repair
+    /// only if that still holds and its side is unchanged: `tr = 0` with a node
+    /// (or no) parent, or `tr` of its tree's sign with the terminal as parent.
+    /// Since the last solve left no path between the trees, such a node opens
+    /// none.
     #[inline]
     fn terminal_change_matters(&self, tr: C) -> bool {
         if tr == C::ZERO {
             return self.parent == TERMINAL;
         }
         self.parent != TERMINAL || (tr < C::ZERO) != (self.flags & IS_SINK != 0)
+    }
+
+    /// [`Core::add_terminal`] on the node alone: the constant goes to `flow`;
+    /// returns whether the node is newly marked for repair (only `solved`,
+    /// after a solve; its flag is then set, and the caller lists it).
+    fn add_terminal(
+        &mut self,
+        source: C,
+        sink: C,
+        flow: &mut C::Flow,
+        solved: bool,
+    ) -> Result<bool> {
+        let (new_tr, m) = terminal_sum(self.tr, source, sink)?;
+        *flow = C::flow_add(*flow, m).ok_or(flow_overflow::<C>())?;
+        self.tr = new_tr;
+        let mark = solved && self.terminal_change_matters(new_tr) && self.flags & MARKED == 0;
+        if mark {
+            self.flags |= MARKED;
+        }
+        Ok(mark)
+    }
+
+    /// [`Core::set_terminals`] on the node alone, as [`Node::add_terminal`].
+    fn set_terminals(
+        &mut self,
+        current: &mut (C, C),
+        (source, sink): (C, C),
+        flow: &mut C::Flow,
+        solved: bool,
+    ) -> Result<bool> {
+        super::check_capacity(source, "a source link")?;
+        super::check_capacity(sink, "a sink link")?;
+        let (s0, t0) = *current;
+        let mark = self.add_terminal(source.sub(s0), sink.sub(t0), flow, solved)?;
+        *current = (source, sink);
+        Ok(mark)
     }
 
     const FREE: Self = Self {
@@ -190,18 +233,6 @@ impl<C: Capacity> Core<C> {
         }
     }
 
-    /// Whether a node whose terminal residual became `tr` needs its tree repaired
-    /// (BK 3.04's rule for `mark_node`, a little finer). BK keeps the invariant
-    /// that a tree node has `tr != 0` exactly when its parent is the terminal:
-    /// orphan adoption never looks at `tr`. So a node needs no repair only if
-    /// that still holds and its side is unchanged: `tr = 0` with a node (or no)
-    /// parent, or `tr` of its tree's sign with the terminal as parent. Since the
-    /// last solve left no path between the trees, such a node opens none.
-    #[inline]
-    fn terminal_change_matters(&self, i: u32, tr: C) -> bool {
-        self.nodes[i as usize].terminal_change_matters(tr)
-    }
-
     /// Sets node `i`'s terminal capacities to `source` and `sink` (checked),
     /// where `current` holds the ones it had: the difference goes to
     /// [`Core::add_terminal`], so flow already pushed is kept.
@@ -212,11 +243,11 @@ impl<C: Capacity> Core<C> {
         source: C,
         sink: C,
     ) -> Result<()> {
-        super::check_capacity(source, "a source link")?;
-        super::check_capacity(sink, "a sink link")?;
-        let (s0, t0) = *current;
-        self.add_terminal(i, source.sub(s0), sink.sub(t0))?;
-        *current = (source, sink);
+        let solved = self.solves > 0;
+        let node = &mut self.nodes[i as usize];
+        if node.set_terminals(current, (source, sink), &mut self.flow, solved)? {
+            self.marked.push(i);
+        }
         Ok(())
     }
 
@@ -226,11 +257,10 @@ impl<C: Capacity> Core<C> {
     /// `cs [i in T] + ct [i in S]`, and `(cs, ct) = (m + max(tr, 0), m + max(-tr, 0))`
     /// with `m = min(cs, ct)`, so `m` is a constant of every cut.
     pub(crate) fn add_terminal(&mut self, i: u32, source: C, sink: C) -> Result<()> {
-        let (new_tr, m) = terminal_sum(self.nodes[i as usize].tr, source, sink)?;
-        self.flow = C::flow_add(self.flow, m).ok_or(flow_overflow::<C>())?;
-        self.nodes[i as usize].tr = new_tr;
-        if self.terminal_change_matters(i, new_tr) {
-            self.mark(i);
+        let solved = self.solves > 0;
+        let node = &mut self.nodes[i as usize];
+        if node.add_terminal(source, sink, &mut self.flow, solved)? {
+            self.marked.push(i);
         }
         Ok(())
     }
@@ -249,27 +279,15 @@ impl<C: Capacity> Core<C> {
     ) -> (C::Flow, Vec<u32>, Result<()>) {
         let mut flow = C::ZERO_FLOW;
         let mut marks = Vec::new();
-        let mut set = |i: usize, source: C, sink: C| -> Result<()> {
-            super::check_capacity(source, "a source link")?;
-            super::check_capacity(sink, "a sink link")?;
-            let (s0, t0) = current[i];
-            let (new_tr, m) = terminal_sum(nodes[i].tr, source.sub(s0), sink.sub(t0))?;
-            flow = C::flow_add(flow, m).ok_or(flow_overflow::<C>())?;
-            let n = &mut nodes[i];
-            n.tr = new_tr;
-            // As `Core::mark`: only after a solve, and once.
-            if solved && n.terminal_change_matters(new_tr) && n.flags & MARKED == 0 {
-                n.flags |= MARKED;
-                marks.push(base + i as u32);
-            }
-            current[i] = (source, sink);
-            Ok(())
-        };
         let mut done = Ok(());
         for (i, source, sink) in items {
-            if let Err(e) = set(i, source, sink) {
-                done = Err(e);
-                break;
+            match nodes[i].set_terminals(&mut current[i], (source, sink), &mut flow, solved) {
+                Ok(true) => marks.push(base + i as u32),
+                Ok(false) => {}
+                Err(e) => {
+                    done = Err(e);
+                    break;
+                }
             }
         }
         (flow, marks, done)

@@ -274,6 +274,13 @@ impl<C: Capacity> GridGraph<C> {
         move |x, y, z| (x + 1) + pw * ((y + 1) + ph * (z + dz))
     }
 
+    /// The padded index of the first node of each row `r = y + h z`.
+    fn row_starts(&self) -> impl Fn(usize) -> usize + Copy + use<C> {
+        let h = self.dims[1] as usize;
+        let index = self.padded_indexer();
+        move |r| index(0, (r % h) as u32, (r / h) as u32) as usize
+    }
+
     fn padded_of(&self, node: NodeId) -> Result<u32> {
         let (x, y, z) = self.coords(node)?;
         Ok(self.padded_index(x, y, z))
@@ -376,8 +383,7 @@ impl<C: Capacity> GridGraph<C> {
     ) -> Result<()> {
         let [w, h, d] = self.dims.map(|v| v as usize);
         let k = self.connectivity.directions().len();
-        let index = self.padded_indexer();
-        let row_start = |r: usize| index(0, (r % h) as u32, (r / h) as u32) as usize;
+        let row_start = self.row_starts();
         let on_grid = |x: i64, y: i64, z: i64| {
             (0..w as i64).contains(&x) && (0..h as i64).contains(&y) && (0..d as i64).contains(&z)
         };
@@ -462,8 +468,7 @@ impl<C: Capacity> GridGraph<C> {
             });
         }
         let [w, h, d] = self.dims.map(|v| v as usize);
-        let index = self.padded_indexer();
-        let row_start = |r: usize| index(0, (r % h) as u32, (r / h) as u32) as usize;
+        let row_start = self.row_starts();
         let solved = self.core.solves > 0;
         let arrays = (&mut self.core.nodes[..], &mut self.terminals[..]);
         let mut blocks = row_blocks((w, h * d), row_start, arrays, 1);
