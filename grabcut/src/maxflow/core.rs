@@ -20,6 +20,7 @@
 
 use std::collections::VecDeque;
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::capacity::Capacity;
 use crate::error::{Error, Result};
@@ -159,6 +160,12 @@ pub(crate) struct Core<C: Capacity> {
     /// Nodes marked since the last solve.
     marked: Vec<u32>,
     time: u16,
+    /// The node being grown, kept while it may have more arcs to the other
+    /// tree (linked to itself, in no queue).
+    current: u32,
+    /// Tests: a solve stops after this many growth steps, as if told to.
+    #[cfg(test)]
+    pub(crate) test_budget: Option<u64>,
     pub(crate) flow: C::Flow,
     pub(crate) solves: u64,
 }
@@ -173,6 +180,9 @@ impl<C: Capacity> Core<C> {
             path: Vec::new(),
             marked: Vec::new(),
             time: 0,
+            current: NONE,
+            #[cfg(test)]
+            test_budget: None,
             flow: C::ZERO_FLOW,
             solves: 0,
         }
@@ -385,6 +395,7 @@ impl<C: Capacity> Core<C> {
         part.rcap.clear();
         part.rcap.extend_from_slice(&self.rcap[lo * k..hi * k]);
         part.queue = [(NONE, NONE); 2];
+        part.current = NONE;
         part.orphans.clear();
         part.marked.clear();
         part.time = self.time;
@@ -665,15 +676,42 @@ impl<C: Capacity> Core<C> {
 
     /// Runs BK to completion from the current residual graph.
     pub(crate) fn solve<T: Topology>(&mut self, topo: &T, reuse: bool) -> Result<C::Flow> {
+        self.solve_until(topo, reuse, None)?;
+        Ok(self.flow)
+    }
+
+    /// [`Core::solve`], stopping early once `stop` is set (checked after each
+    /// augmentation and its adoptions, where the flow and the trees are
+    /// valid). Returns whether the solve finished; if it stopped, the nodes
+    /// still to grow are left for [`Core::take_active`].
+    pub(crate) fn solve_until<T: Topology>(
+        &mut self,
+        topo: &T,
+        reuse: bool,
+        stop: Option<&AtomicBool>,
+    ) -> Result<bool> {
         if reuse && self.solves > 0 {
             self.reuse_init(topo);
         } else {
             self.push_short_paths(topo)?;
             self.fresh_init();
         }
-        let mut current = NONE;
+        self.current = NONE;
+        #[cfg(test)]
+        let mut steps = 0u64;
         loop {
-            let mut i = current;
+            #[cfg(test)]
+            let stop = if self.test_budget.is_some_and(|b| steps >= b) {
+                Some(&AtomicBool::new(true))
+            } else {
+                steps += 1;
+                stop
+            };
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                self.solves += 1;
+                return Ok(false);
+            }
+            let mut i = self.current;
             if i != NONE {
                 self.nodes[i as usize].next = NONE;
                 if self.nodes[i as usize].parent == NONE {
@@ -691,15 +729,38 @@ impl<C: Capacity> Core<C> {
             if middle != NONE {
                 // Keep i current: it may have more arcs to the other tree.
                 self.nodes[i as usize].next = i;
-                current = i;
+                self.current = i;
                 self.augment(topo, middle)?;
                 self.adopt_all(topo);
             } else {
-                current = NONE;
+                self.current = NONE;
             }
         }
+        self.current = NONE;
         self.solves += 1;
-        Ok(self.flow)
+        Ok(true)
+    }
+
+    /// The nodes a stopped solve had still to grow (the active queue and the
+    /// node being grown), by index; the queue is left empty.
+    pub(crate) fn take_active(&mut self) -> Vec<u32> {
+        let mut active = Vec::new();
+        if self.current != NONE {
+            self.nodes[self.current as usize].next = NONE;
+            active.push(self.current);
+            self.current = NONE;
+        }
+        for q in 0..2 {
+            let mut i = self.queue[q].0;
+            while i != NONE {
+                let n = self.nodes[i as usize].next;
+                self.nodes[i as usize].next = NONE;
+                active.push(i);
+                i = if n == i { NONE } else { n };
+            }
+        }
+        self.queue = [(NONE, NONE); 2];
+        active
     }
 
     /// Grows the tree of `i` through its arcs; returns the arc from the source

@@ -12,11 +12,14 @@
 //! blocked tiling.
 //!
 //! A large grid's solves (fresh and reused) are split in two bands of layers
-//! solved in parallel and then joined (`solve_in_parts`): the flow is exact
-//! either way; the split depends on the grid's size only, so the cut does not
-//! depend on the number of threads.
+//! solved in parallel and then joined (`solve_in_parts`); a band still running
+//! when the other is done is stopped and split in two again. The flow is exact
+//! either way, and the cut is the same with any split, timing or number of
+//! threads: its sink side is the set of nodes that can reach the sink in the
+//! final residual graph, which is the same for every maximum flow.
 
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 use super::capacity::Capacity;
 use super::core::{Core, MAX_INDEX, Topology};
@@ -147,6 +150,13 @@ pub struct GridGraph<C: Capacity> {
     terminals: Vec<(C, C)>,
     /// The bands of a solve in parts, kept for the next solve's copies.
     parts: Vec<Core<C>>,
+    /// Tests: the second band of every round stops after this many growth
+    /// steps, so that the bands are split again whatever the timing.
+    #[cfg(test)]
+    band_budget: Option<u64>,
+    /// Tests: the rounds the last solve in parts took.
+    #[cfg(test)]
+    rounds: usize,
 }
 
 impl<C: Capacity> GridGraph<C> {
@@ -218,6 +228,10 @@ impl<C: Capacity> GridGraph<C> {
             original: vec![C::ZERO; arcs],
             terminals: vec![(C::ZERO, C::ZERO); n],
             parts: Vec::new(),
+            #[cfg(test)]
+            band_budget: None,
+            #[cfg(test)]
+            rounds: 0,
         })
     }
 
@@ -590,11 +604,17 @@ fn row_blocks<'a, A, B>(
 
 /// Grids with fewer nodes are solved whole: splitting them gains nothing.
 const PARTS_MIN_NODES: usize = 1 << 14;
-/// Parts a large grid's solves are split into (by size alone, never by the
-/// thread count, so the cut is the same with any number of threads).
+/// Bands a round of a solve in parts splits its layers into.
 const PARTS: usize = 2;
 /// Layers a part has at least.
 const PARTS_MIN_LAYERS: usize = 8;
+/// Rounds of a solve in parts: the first splits the grid in two; each later
+/// one splits again the band that was still running when the other finished.
+const ROUNDS: usize = 8;
+/// A band's state in a round.
+const WAITING: u8 = 0;
+const RUNNING: u8 = 1;
+const DONE: u8 = 2;
 
 impl<C: Capacity> GridGraph<C> {
     /// Nodes per layer and layers along the split direction (y in 2-D, z in
@@ -623,70 +643,130 @@ impl<C: Capacity> GridGraph<C> {
     /// so the band repairs them. The result is an exact maximum flow; only the
     /// work is split. Memory: the bands hold a copy of the nodes and arcs,
     /// kept for the next solve (counted by [`GridGraph::heap_bytes`]).
+    ///
+    /// Rounds: the first band to finish stops the other if it is still
+    /// running (a photo's hard part is seldom split evenly: astronaut_1024's
+    /// halves took 2.1 and 0.3 s). The stopped band's flow and trees are as
+    /// valid as a finished band's, with some nodes still to grow; its layers
+    /// are split in two and solved in parallel from that state (a reused
+    /// solve, with those nodes active), and so on for up to [`ROUNDS`]
+    /// rounds. The join then starts from the nodes beside every cut and those
+    /// still to grow. With one thread the bands run one after the other, and
+    /// no band is stopped.
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
-        let cuts: Vec<usize> = (0..=PARTS).map(|j| j * layers / PARTS).collect();
-        // Per band: the nodes it owns, `from..to`, and the nodes it copies,
-        // `lo..hi`: one more layer on each inner side, closed, so that every arc
-        // of an owned node points inside the copy.
-        let bands: Vec<(usize, usize, usize, usize)> = (0..PARTS)
-            .map(|j| {
-                let (from, to) = (cuts[j] * layer, cuts[j + 1] * layer);
-                let lo = if j > 0 { from - layer } else { from };
-                let hi = if j + 1 < PARTS { to + layer } else { to };
-                (lo, hi, from, to)
-            })
-            .collect();
         // A reused solve hands each band its marked nodes; a fresh one drops them.
-        let marked = if reuse {
+        let mut marked = if reuse {
             self.core.take_marked()
         } else {
             self.core.clear_marks();
             Vec::new()
         };
         self.parts.resize_with(PARTS, || Core::new(0, 0));
-        let (core, topo) = (&self.core, &self.topo);
-        let mut work: Vec<_> = self.parts.iter_mut().zip(&bands).collect();
-        let solved = crate::parallel::map_each_mut(&mut work, |(part, band)| {
-            let (part, &(lo, hi, from, to)) = (&mut **part, *band);
-            core.copy_part(lo, hi, k, part);
-            let local = |i: usize| (i - lo) as u32;
-            for i in (lo..from).chain(to..hi) {
-                part.close_node(local(i), k);
-            }
-            for &i in marked
-                .iter()
-                .filter(|&&i| (from..to).contains(&(i as usize)))
+        // The layers where bands were cut, the layers being split, and the
+        // nodes there still to grow (from a band stopped in the last round).
+        let mut cuts = Vec::new();
+        let (mut region, mut pending) = ((0, layers), Vec::new());
+        let mut reuse = reuse;
+        for round in 0..ROUNDS {
+            #[cfg(test)]
             {
-                part.keep_mark(local(i as usize));
+                self.rounds = round + 1;
             }
-            for a in leaving_arcs(topo, (from, to), layer, k) {
-                part.close_arc(a - (lo * k) as u32);
-            }
-            if reuse {
-                // A tree arc across the cut is closed now: the node needs repair.
-                let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
-                for i in border_nodes(from, to, layer) {
-                    let crosses = core
-                        .parent_arc(i as u32)
-                        .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
-                    if crosses {
-                        part.mark(local(i));
+            let (l0, l1) = region;
+            let mid = (l0 + l1) / 2;
+            cuts.push(mid);
+            // Per band: the nodes it owns, `from..to`, and the nodes it copies,
+            // `lo..hi`: one more layer on each side inside the grid, closed, so
+            // that every arc of an owned node points inside the copy.
+            let bands = [(l0, mid), (mid, l1)].map(|(a, b)| {
+                let (from, to) = (a * layer, b * layer);
+                let lo = if a > 0 { from - layer } else { from };
+                let hi = if b < layers { to + layer } else { to };
+                (lo, hi, from, to)
+            });
+            let running = [AtomicU8::new(WAITING), AtomicU8::new(WAITING)];
+            let stop = [AtomicBool::new(false), AtomicBool::new(false)];
+            let (core, topo) = (&self.core, &self.topo);
+            let (marked_in, pending_in) = (&marked, &pending);
+            #[cfg(test)]
+            let band_budget = self.band_budget;
+            let mut work: Vec<_> = self.parts.iter_mut().zip(&bands).enumerate().collect();
+            let finished = crate::parallel::map_each_mut(&mut work, |(j, (part, band))| {
+                let (j, part, &(lo, hi, from, to)) = (*j, &mut **part, *band);
+                running[j].store(RUNNING, Ordering::Relaxed);
+                core.copy_part(lo, hi, k, part);
+                let local = |i: usize| (i - lo) as u32;
+                for i in (lo..from).chain(to..hi) {
+                    part.close_node(local(i), k);
+                }
+                let own = |i: &&u32| (from..to).contains(&(**i as usize));
+                for &i in marked_in.iter().filter(own) {
+                    part.keep_mark(local(i as usize));
+                }
+                for a in leaving_arcs(topo, (from, to), layer, k) {
+                    part.close_arc(a - (lo * k) as u32);
+                }
+                if reuse {
+                    // A tree arc across a cut is closed now: the node needs repair.
+                    let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
+                    for i in border_nodes(from, to, layer) {
+                        let crosses = core
+                            .parent_arc(i as u32)
+                            .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
+                        if crosses {
+                            part.mark(local(i));
+                        }
                     }
                 }
+                for &i in pending_in.iter().filter(own) {
+                    part.activate(local(i as usize));
+                }
+                #[cfg(test)]
+                {
+                    part.test_budget = band_budget.filter(|_| j == 1);
+                }
+                let done = with_topo_ref!(topo, t => part.solve_until(t, reuse, Some(&stop[j])));
+                // The first band to finish stops the other, if it is running:
+                // its unfinished layers are split again, so both cores keep
+                // working.
+                running[j].store(DONE, Ordering::Relaxed);
+                if matches!(done, Ok(true)) && running[1 - j].load(Ordering::Relaxed) == RUNNING {
+                    stop[1 - j].store(true, Ordering::Relaxed);
+                }
+                done
+            });
+            // Only one band can stop (the other finished), but whichever do
+            // leave their nodes still to grow in `pending`.
+            let mut stopped = Vec::new();
+            pending.clear();
+            for (j, (done, &(lo, _, from, to))) in finished.into_iter().zip(&bands).enumerate() {
+                if !done? {
+                    stopped.push(j);
+                    let active = self.parts[j].take_active();
+                    pending.extend(active.into_iter().map(|i| i + lo as u32));
+                }
+                let kept = leaving_arcs(&self.topo, (from, to), layer, k);
+                self.core.absorb(&self.parts[j], lo, (from, to), k, kept)?;
             }
-            with_topo_ref!(topo, t => part.solve(t, reuse)).map(|_| ())
-        });
-        for ((solved, part), &(lo, _, from, to)) in solved.into_iter().zip(&self.parts).zip(&bands)
-        {
-            solved?;
-            let kept = leaving_arcs(&self.topo, (from, to), layer, k);
-            self.core.absorb(part, lo, (from, to), k, kept)?;
+            self.core.set_solved();
+            marked.clear();
+            let &[j] = &stopped[..] else {
+                break;
+            };
+            let next = [(l0, mid), (mid, l1)][j];
+            if round + 1 == ROUNDS || next.1 - next.0 < PARTS * PARTS_MIN_LAYERS {
+                break;
+            }
+            region = next;
+            reuse = true;
         }
-        self.core.set_solved();
         self.core.reset_queue();
-        for &c in &cuts[1..PARTS] {
+        for &i in &pending {
+            self.core.activate(i);
+        }
+        for &c in &cuts {
             for i in (c - 1) * layer..(c + 1) * layer {
                 self.core.activate(i as u32);
             }
@@ -785,9 +865,10 @@ mod tests {
                 let Ok((to, back)) = g.neighbor_capacities(node, dir) else {
                     continue; // off the grid
                 };
-                let (dx, dy, _) = g.connectivity().directions()[dir];
-                let (w, _, _) = g.dimensions();
-                let j = (i as i64 + dx + dy * i64::from(w)) as usize;
+                let (dx, dy, dz) = g.connectivity().directions()[dir];
+                let (w, h, _) = g.dimensions();
+                let (w, h) = (i64::from(w), i64::from(h));
+                let j = (i as i64 + dx + w * (dy + h * dz)) as usize;
                 match (side, sides[j]) {
                     (Segment::Source, Segment::Sink) => cut += to,
                     (Segment::Sink, Segment::Source) => cut += back,
@@ -830,6 +911,65 @@ mod tests {
                 assert_eq!(cut_capacity(&g), f, "{conn:?} {w}x{h}, solve {round}");
             }
             assert!(n < PARTS_MIN_NODES || g.split_layers().is_some());
+        }
+    }
+
+    /// Bands stopped mid-solve and split again, round after round (forced by
+    /// a step budget on every round's second band, so whatever the timing),
+    /// then joined: fresh and reused solves end with the same flow and the
+    /// same cut as the whole grid solved in one piece. The budgets run from
+    /// "stops at once" to "stops near its end".
+    #[test]
+    fn bands_split_again_solve_exactly() {
+        let mut rng = crate::rng::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = move |m: i64| (rng.next_u64() % (m as u64 + 1)) as i64;
+        for (w, h, d, conn) in [
+            (130u32, 140u32, 1u32, GridConnectivity::Four),
+            (128, 150, 1, GridConnectivity::Eight),
+            (24, 22, 90, GridConnectivity::Six),
+        ] {
+            let mut g = if conn == GridConnectivity::Six {
+                GridGraph::<i64>::new_3d(w, h, d).unwrap()
+            } else {
+                GridGraph::<i64>::new_2d(w, h, conn).unwrap()
+            };
+            assert!(g.split_layers().is_some());
+            let n = (w * h * d) as usize;
+            for i in 0..n as u32 {
+                for dir in (0..conn.directions().len()).step_by(2) {
+                    let (c, rc) = (next(30), next(30));
+                    let _ = g.set_neighbor_capacities(NodeId(i), dir, c, rc);
+                }
+            }
+            for budget in [0, 40, 400, 4000] {
+                let (mut split, mut whole) = (g.clone(), g.clone());
+                split.band_budget = Some(budget);
+                for round in 0..3 {
+                    for i in (round..n).step_by(1 + round) {
+                        let (a, b) = ((next(90) - 50).max(0), (next(90) - 50).max(0));
+                        split
+                            .set_terminal_capacities(NodeId(i as u32), a, b)
+                            .unwrap();
+                        whole
+                            .set_terminal_capacities(NodeId(i as u32), a, b)
+                            .unwrap();
+                    }
+                    let f = split.maxflow().unwrap();
+                    let core = &mut whole.core;
+                    let f_whole = with_topo!(whole, t => core.solve(t, true)).unwrap();
+                    let what = format!("{conn:?} budget {budget}, solve {round}");
+                    assert!(f > 0, "{what}");
+                    assert_eq!(f, f_whole, "{what}");
+                    assert_eq!(cut_capacity(&split), f, "{what}");
+                    assert!(split.segments().eq(whole.segments()), "{what}");
+                    // The small budgets stop a band in every round.
+                    assert!(
+                        budget > 40 || split.rounds > 2,
+                        "{what}: {} rounds",
+                        split.rounds
+                    );
+                }
+            }
         }
     }
 }
