@@ -915,6 +915,8 @@ impl State {
         // around an object boxed in the middle (the cut is the same either way;
         // measured in the crate README).
         let mut g = GridGraph::<i32>::new_2d(bbox.height, bbox.width, conn)?;
+        // Only the cut is used, and it is the same for every maximum flow.
+        g.set_adaptive_split(true);
         let steps = forward_steps(p.neighbourhood);
         let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
         // n-links: the pairs inside the box, per direction, in the graph's order.

@@ -763,3 +763,51 @@ fn bulk_setters_equal_node_by_node() {
         assert_eq!(bulk.maxflow().unwrap(), f, "{conn:?}");
     }
 }
+
+/// A large grid's solve, in a pool of `threads` threads: the flow, each
+/// node's side, and every terminal and edge residual.
+fn solve_in_pool(grid: &GridGraph<i64>, threads: usize) -> (i64, Vec<Segment>, Vec<(i64, i64)>) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut g = grid.clone();
+        let flow = g.maxflow().unwrap();
+        let n = g.node_count() as u32;
+        let mut residuals = Vec::new();
+        for i in 0..n {
+            residuals.push(g.terminal_residuals(NodeId::new(i)).unwrap());
+            for dir in 0..g.connectivity().directions().len() {
+                // Off-grid directions are refused: skipped.
+                if let Ok(r) = g.neighbor_residuals(NodeId::new(i), dir) {
+                    residuals.push(r);
+                }
+            }
+        }
+        let sides = (0..n).map(|i| g.segment(NodeId::new(i)).unwrap()).collect();
+        (flow, sides, residuals)
+    })
+}
+
+/// By default a large grid's residuals, not only its flow and cut, are the
+/// same with one thread or two; with the adaptive split the flow and the cut
+/// still are.
+#[test]
+fn thread_count_changes_no_residual_unless_the_split_is_adaptive() {
+    let mut next = xorshift(0x2545_f491_4f6c_dd1d);
+    let (w, h) = (220u32, 200u32);
+    let mut grid = new_grid(GridConnectivity::Eight, w, h, 1);
+    for i in 0..w * h {
+        let (a, b) = ((next(90) - 50).max(0), (next(90) - 50).max(0));
+        grid.set_terminal_capacities(NodeId::new(i), a, b).unwrap();
+        for dir in (0..8).step_by(2) {
+            let _ = grid.set_neighbor_capacities(NodeId::new(i), dir, next(30), next(30));
+        }
+    }
+    let one = solve_in_pool(&grid, 1);
+    assert_eq!(solve_in_pool(&grid, 2), one);
+    grid.set_adaptive_split(true);
+    let (flow, sides, _) = solve_in_pool(&grid, 2);
+    assert_eq!((flow, sides), (one.0, one.1));
+}

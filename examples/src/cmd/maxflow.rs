@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use grabcut::Error;
 use grabcut::maxflow::dimacs::{self, Built, Problem, TryFromI64};
-use grabcut::maxflow::{Capacity, MaxFlow};
+use grabcut::maxflow::{Capacity, GridGraph, MaxFlow};
 use serde_json::json;
 
 use crate::cli_error::CliError;
@@ -97,15 +97,23 @@ where
             finish(problem, built, heap, t1, read_s, "bk", args, ops)
         }
         Solver::Grid => {
-            let built = dimacs::to_grid::<C>(problem).map_err(classify)?;
+            let built = to_grid::<C>(problem).map_err(classify)?;
             let heap = built.graph.heap_bytes();
             let ops = Ops {
-                build: dimacs::to_grid::<C>,
+                build: to_grid::<C>,
                 update: dimacs::update_grid::<C>,
             };
             finish(problem, built, heap, t1, read_s, "grid", args, ops)
         }
     }
+}
+
+/// [`dimacs::to_grid`], with the adaptive split on: this command reports the
+/// flow and the cut, which do not depend on it.
+fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> grabcut::Result<Built<GridGraph<C>>> {
+    let mut built = dimacs::to_grid::<C>(p)?;
+    built.graph.set_adaptive_split(true);
+    Ok(built)
 }
 
 /// How to build a backend's graph from a problem and how to update it.

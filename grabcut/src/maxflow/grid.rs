@@ -12,11 +12,14 @@
 //! blocked tiling.
 //!
 //! A large grid's solves (fresh and reused) are split in two bands of layers
-//! solved in parallel and then joined (`solve_in_parts`); a band still running
-//! when the other is done is stopped and split in two again. The flow is exact
-//! either way, and the cut is the same with any split, timing or number of
-//! threads: its sink side is the set of nodes that can reach the sink in the
-//! final residual graph, which is the same for every maximum flow.
+//! solved in parallel and then joined (`solve_in_parts`). The split depends on
+//! the grid's size only, so the result (the residual capacities too) does not
+//! depend on the number of threads. Optionally a band still running when the
+//! other is done is stopped and split in two again
+//! ([`GridGraph::set_adaptive_split`]): the flow and the cut are still the
+//! same with any timing or number of threads (the cut's sink side is the set
+//! of nodes that can reach the sink in the final residual graph, the same for
+//! every maximum flow), but which maximum flow is found is not.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
@@ -150,6 +153,9 @@ pub struct GridGraph<C: Capacity> {
     terminals: Vec<(C, C)>,
     /// The bands of a solve in parts, kept for the next solve's copies.
     parts: Vec<Core<C>>,
+    /// Whether a band still running when the other is done is stopped and
+    /// split again ([`GridGraph::set_adaptive_split`]).
+    adaptive: bool,
     /// Tests: the second band of every round stops after this many growth
     /// steps, so that the bands are split again whatever the timing.
     #[cfg(test)]
@@ -228,6 +234,7 @@ impl<C: Capacity> GridGraph<C> {
             original: vec![C::ZERO; arcs],
             terminals: vec![(C::ZERO, C::ZERO); n],
             parts: Vec::new(),
+            adaptive: false,
             #[cfg(test)]
             band_budget: None,
             #[cfg(test)]
@@ -556,6 +563,30 @@ impl<C: Capacity> GridGraph<C> {
         Ok(self.padded_index(x, y, z) * dirs.len() as u32 + dir as u32)
     }
 
+    /// Lets a large grid's solve stop a band that is still running when the
+    /// other is done, and split it again, so that both cores keep working
+    /// when the hard part of the grid lies on one side (off by default).
+    ///
+    /// The flow and the cut do not change: the cut's sink side is the set of
+    /// nodes that can reach the sink in the final residual graph, the same for
+    /// every maximum flow. But the residual capacities of the edges (which
+    /// maximum flow was found) then depend on the timing of the threads, so
+    /// leave it off where they must be reproducible. Measured on
+    /// `gen_graphs.py`'s GrabCut graph of astronaut at 1 MP, whose halves took
+    /// 2.1 and 0.3 s: 1.86-1.98 s a solve against 2.19-2.32 s (best of 3, in
+    /// four runs).
+    ///
+    /// ```
+    /// use grabcut::maxflow::{GridConnectivity, GridGraph, MaxFlow};
+    /// let mut g = GridGraph::<i32>::new_2d(256, 256, GridConnectivity::Four)?;
+    /// g.set_adaptive_split(true);
+    /// assert_eq!(g.maxflow()?, 0);
+    /// # Ok::<(), grabcut::Error>(())
+    /// ```
+    pub fn set_adaptive_split(&mut self, on: bool) {
+        self.adaptive = on;
+    }
+
     /// Bytes of heap memory the graph holds.
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
@@ -644,8 +675,8 @@ impl<C: Capacity> GridGraph<C> {
     /// work is split. Memory: the bands hold a copy of the nodes and arcs,
     /// kept for the next solve (counted by [`GridGraph::heap_bytes`]).
     ///
-    /// Rounds: the first band to finish stops the other if it is still
-    /// running (a photo's hard part is seldom split evenly: astronaut_1024's
+    /// Rounds ([`GridGraph::set_adaptive_split`]): the first band to finish
+    /// stops the other if it is still running (a photo's hard part is seldom split evenly: astronaut_1024's
     /// halves took 2.1 and 0.3 s). The stopped band's flow and trees are as
     /// valid as a finished band's, with some nodes still to grow; its layers
     /// are split in two and solved in parallel from that state (a reused
@@ -688,7 +719,7 @@ impl<C: Capacity> GridGraph<C> {
             });
             let running = [AtomicU8::new(WAITING), AtomicU8::new(WAITING)];
             let stop = [AtomicBool::new(false), AtomicBool::new(false)];
-            let (core, topo) = (&self.core, &self.topo);
+            let (core, topo, adaptive) = (&self.core, &self.topo, self.adaptive);
             let (marked_in, pending_in) = (&marked, &pending);
             #[cfg(test)]
             let band_budget = self.band_budget;
@@ -732,7 +763,10 @@ impl<C: Capacity> GridGraph<C> {
                 // its unfinished layers are split again, so both cores keep
                 // working.
                 running[j].store(DONE, Ordering::Relaxed);
-                if matches!(done, Ok(true)) && running[1 - j].load(Ordering::Relaxed) == RUNNING {
+                if adaptive
+                    && matches!(done, Ok(true))
+                    && running[1 - j].load(Ordering::Relaxed) == RUNNING
+                {
                     stop[1 - j].store(true, Ordering::Relaxed);
                 }
                 done
@@ -944,6 +978,7 @@ mod tests {
             for budget in [0, 40, 400, 4000] {
                 let (mut split, mut whole) = (g.clone(), g.clone());
                 split.band_budget = Some(budget);
+                split.set_adaptive_split(true);
                 for round in 0..3 {
                     for i in (round..n).step_by(1 + round) {
                         let (a, b) = ((next(90) - 50).max(0), (next(90) - 50).max(0));
