@@ -676,8 +676,8 @@ impl<C: Capacity> GridGraph<C> {
     /// kept for the next solve (counted by [`GridGraph::heap_bytes`]).
     ///
     /// Rounds ([`GridGraph::set_adaptive_split`]): the first band to finish
-    /// stops the other if it is still running (a photo's hard part is seldom split evenly: astronaut_1024's
-    /// halves took 2.1 and 0.3 s). The stopped band's flow and trees are as
+    /// stops the other if it is still running (a photo's hard part is seldom
+    /// split evenly: astronaut_1024's halves took 2.1 and 0.3 s). The stopped band's flow and trees are as
     /// valid as a finished band's, with some nodes still to grow; its layers
     /// are split in two and solved in parallel from that state (a reused
     /// solve, with those nodes active), and so on for up to [`ROUNDS`]
@@ -759,9 +759,9 @@ impl<C: Capacity> GridGraph<C> {
                     part.test_budget = band_budget.filter(|_| j == 1);
                 }
                 let done = with_topo_ref!(topo, t => part.solve_until(t, reuse, Some(&stop[j])));
-                // The first band to finish stops the other, if it is running:
-                // its unfinished layers are split again, so both cores keep
-                // working.
+                // With the adaptive split, the first band to finish stops the
+                // other, if it is running: its unfinished layers are split
+                // again, so both cores keep working.
                 running[j].store(DONE, Ordering::Relaxed);
                 if adaptive
                     && matches!(done, Ok(true))
