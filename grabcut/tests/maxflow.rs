@@ -785,8 +785,7 @@ fn solve_in_pool(grid: &GridGraph<i64>, threads: usize) -> (i64, Vec<Segment>, V
                 }
             }
         }
-        let sides = (0..n).map(|i| g.segment(NodeId::new(i)).unwrap()).collect();
-        (flow, sides, residuals)
+        (flow, g.segments().collect(), residuals)
     })
 }
 

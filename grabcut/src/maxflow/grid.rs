@@ -573,8 +573,8 @@ impl<C: Capacity> GridGraph<C> {
     /// maximum flow was found) then depend on the timing of the threads, so
     /// leave it off where they must be reproducible. Measured on
     /// `gen_graphs.py`'s GrabCut graph of astronaut at 1 MP, whose halves took
-    /// 2.1 and 0.3 s: 1.86-1.98 s a solve against 2.19-2.32 s (best of 3, in
-    /// four runs).
+    /// 2.1 and 0.3 s: 1.86-1.98 s a solve (four runs) against 2.19-2.32 s
+    /// without it (three runs), each the best of 3 or 5.
     ///
     /// ```
     /// use grabcut::maxflow::{GridConnectivity, GridGraph, MaxFlow};
@@ -677,8 +677,9 @@ impl<C: Capacity> GridGraph<C> {
     ///
     /// Rounds ([`GridGraph::set_adaptive_split`]): the first band to finish
     /// stops the other if it is still running (a photo's hard part is seldom
-    /// split evenly: astronaut_1024's halves took 2.1 and 0.3 s). The stopped band's flow and trees are as
-    /// valid as a finished band's, with some nodes still to grow; its layers
+    /// split evenly: astronaut_1024's halves took 2.1 and 0.3 s). The stopped
+    /// band's flow and trees are as valid as a finished band's, with some
+    /// nodes still to grow; its layers
     /// are split in two and solved in parallel from that state (a reused
     /// solve, with those nodes active), and so on for up to [`ROUNDS`]
     /// rounds. The join then starts from the nodes beside every cut and those
@@ -711,7 +712,8 @@ impl<C: Capacity> GridGraph<C> {
             // Per band: the nodes it owns, `from..to`, and the nodes it copies,
             // `lo..hi`: one more layer on each side inside the grid, closed, so
             // that every arc of an owned node points inside the copy.
-            let bands = [(l0, mid), (mid, l1)].map(|(a, b)| {
+            let halves = [(l0, mid), (mid, l1)];
+            let bands = halves.map(|(a, b)| {
                 let (from, to) = (a * layer, b * layer);
                 let lo = if a > 0 { from - layer } else { from };
                 let hi = if b < layers { to + layer } else { to };
@@ -725,35 +727,10 @@ impl<C: Capacity> GridGraph<C> {
             let band_budget = self.band_budget;
             let mut work: Vec<_> = self.parts.iter_mut().zip(&bands).enumerate().collect();
             let finished = crate::parallel::map_each_mut(&mut work, |(j, (part, band))| {
-                let (j, part, &(lo, hi, from, to)) = (*j, &mut **part, *band);
+                let (j, part) = (*j, &mut **part);
                 running[j].store(RUNNING, Ordering::Relaxed);
-                core.copy_part(lo, hi, k, part);
-                let local = |i: usize| (i - lo) as u32;
-                for i in (lo..from).chain(to..hi) {
-                    part.close_node(local(i), k);
-                }
-                let own = |i: &&u32| (from..to).contains(&(**i as usize));
-                for &i in marked_in.iter().filter(own) {
-                    part.keep_mark(local(i as usize));
-                }
-                for a in leaving_arcs(topo, (from, to), layer, k) {
-                    part.close_arc(a - (lo * k) as u32);
-                }
-                if reuse {
-                    // A tree arc across a cut is closed now: the node needs repair.
-                    let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
-                    for i in border_nodes(from, to, layer) {
-                        let crosses = core
-                            .parent_arc(i as u32)
-                            .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
-                        if crosses {
-                            part.mark(local(i));
-                        }
-                    }
-                }
-                for &i in pending_in.iter().filter(own) {
-                    part.activate(local(i as usize));
-                }
+                let shares = (&marked_in[..], &pending_in[..]);
+                prepare_band((core, topo), part, **band, (layer, k), reuse, shares);
                 #[cfg(test)]
                 {
                     part.test_budget = band_budget.filter(|_| j == 1);
@@ -789,7 +766,7 @@ impl<C: Capacity> GridGraph<C> {
             let &[j] = &stopped[..] else {
                 break;
             };
-            let next = [(l0, mid), (mid, l1)][j];
+            let next = halves[j];
             if round + 1 == ROUNDS || next.1 - next.0 < PARTS * PARTS_MIN_LAYERS {
                 break;
             }
@@ -807,6 +784,51 @@ impl<C: Capacity> GridGraph<C> {
         }
         let core = &mut self.core;
         with_topo!(self, t => core.solve(t, true))
+    }
+}
+
+/// A band of a round: the nodes it copies, `lo..hi`, and the nodes it owns,
+/// `from..to`.
+type Band = (usize, usize, usize, usize);
+
+/// Makes `part` band `(lo, hi, from, to)` of `core` for a round: a copy of its
+/// nodes and arcs, with the extra layers and the arcs leaving the band closed;
+/// its share of the `marked` nodes; when reusing, its nodes whose tree arc
+/// crosses a cut (closed now) marked for repair; its share of the `pending`
+/// nodes (still to grow) active.
+fn prepare_band<C: Capacity>(
+    (core, topo): (&Core<C>, &Topo),
+    part: &mut Core<C>,
+    (lo, hi, from, to): Band,
+    (layer, k): (usize, usize),
+    reuse: bool,
+    (marked, pending): (&[u32], &[u32]),
+) {
+    core.copy_part(lo, hi, k, part);
+    let local = |i: usize| (i - lo) as u32;
+    for i in (lo..from).chain(to..hi) {
+        part.close_node(local(i), k);
+    }
+    let own = |i: &&u32| (from..to).contains(&(**i as usize));
+    for &i in marked.iter().filter(own) {
+        part.keep_mark(local(i as usize));
+    }
+    for a in leaving_arcs(topo, (from, to), layer, k) {
+        part.close_arc(a - (lo * k) as u32);
+    }
+    if reuse {
+        let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
+        for i in border_nodes(from, to, layer) {
+            let crosses = core
+                .parent_arc(i as u32)
+                .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
+            if crosses {
+                part.mark(local(i));
+            }
+        }
+    }
+    for &i in pending.iter().filter(own) {
+        part.activate(local(i as usize));
     }
 }
 
