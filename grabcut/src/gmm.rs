@@ -47,6 +47,12 @@ pub(crate) struct Stats {
 impl Stats {
     #[inline]
     pub(crate) fn add(&mut self, f: &Feature) {
+        self.add_weighted(f, 1.0);
+    }
+
+    /// Adds `w` samples equal to `f` (with `w = 1`, the bits of adding one).
+    #[inline]
+    pub(crate) fn add_weighted(&mut self, f: &Feature, w: f64) {
         let z = [
             f64::from(f[0]),
             f64::from(f[1]),
@@ -54,19 +60,19 @@ impl Stats {
             f64::from(f[3]),
         ];
         if has_depth(f) {
-            self.nv += 1.0;
+            self.nv += w;
             for a in 0..4 {
-                self.sv[a] += z[a];
+                self.sv[a] += w * z[a];
                 for b in a..4 {
-                    self.ssv[a][b] += z[a] * z[b];
+                    self.ssv[a][b] += w * z[a] * z[b];
                 }
             }
         } else {
-            self.ni += 1.0;
+            self.ni += w;
             for a in 0..3 {
-                self.si[a] += z[a];
+                self.si[a] += w * z[a];
                 for b in a..3 {
-                    self.ssi[a][b] += z[a] * z[b];
+                    self.ssi[a][b] += w * z[a] * z[b];
                 }
             }
         }
@@ -636,6 +642,15 @@ mod tests {
                 "{direct} vs {from_stats}"
             );
         }
+    }
+
+    #[test]
+    fn a_weighted_sample_counts_as_its_copies() {
+        let (a, b) = ([10.0, 20.0, 30.0, f32::NAN], [1.0, 2.0, 3.0, 4.0]);
+        let mut w = Stats::default();
+        w.add_weighted(&a, 3.0);
+        w.add_weighted(&b, 2.0);
+        assert_eq!(w, stats_of(&[a, a, a, b, b]));
     }
 
     #[test]

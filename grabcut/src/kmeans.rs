@@ -51,15 +51,50 @@ impl Default for KMeansParams {
 /// ```
 #[must_use]
 pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
+    cluster(points, None, params)
+}
+
+/// [`kmeans`] of the points `copies` lists (indices into `points`, one per
+/// copy, in order: a palette of distinct colours and the entry of each
+/// pixel), computed once per distinct point with its number of copies as a
+/// weight; returns a cluster per entry of `points` (entries without a copy
+/// take the nearest centre too). The k-means++ draws run over the copies in
+/// order, so the seeds are those of [`kmeans`] of the gathered copies, bit for
+/// bit; the Lloyd sums are the same up to the order of floating-point sums.
+///
+/// # Panics
+/// If a copy's index is not below `points.len()`.
+#[must_use]
+pub(crate) fn kmeans_copies(points: &[Feature], copies: &[u32], params: &KMeansParams) -> Vec<u8> {
+    cluster(points, Some(copies), params)
+}
+
+fn cluster(points: &[Feature], copies: Option<&[u32]>, params: &KMeansParams) -> Vec<u8> {
     let n = points.len();
-    if n == 0 || params.k == 0 {
+    let weights = copies.map(|c| {
+        let mut w = vec![0u32; n];
+        c.iter().for_each(|&e| w[e as usize] += 1);
+        w
+    });
+    let weights = weights.as_deref();
+    let (n_copies, distinct) = match weights {
+        None => (n, n),
+        Some(w) => (
+            copies.map_or(0, <[u32]>::len),
+            w.iter().filter(|&&v| v > 0).count(),
+        ),
+    };
+    if n_copies == 0 || params.k == 0 {
         return vec![0; n];
     }
-    let k = params.k.min(n).min(255);
+    let copy = |j: usize| copies.map_or(j, |c| c[j] as usize);
+    let k = params.k.min(distinct).min(255);
     let mut rng = SplitMix64::new(params.seed);
-    // k-means++: first centre uniform, then each new one with probability
-    // proportional to the squared distance to the nearest chosen centre.
-    let mut centres: Vec<Feature> = vec![points[(rng.next_u64() % n as u64) as usize]];
+    // k-means++ over the copies: the first centre uniform, then each new one
+    // with probability proportional to the squared distance to the nearest
+    // chosen centre.
+    let first = copy((rng.next_u64() % n_copies as u64) as usize);
+    let mut centres: Vec<Feature> = vec![points[first]];
     // Distances to the nearest centre: to the first, as `lower_nearest` from
     // infinity (the same bits as `dist2`, vectorised).
     let mut nearest = vec![f64::INFINITY; n];
@@ -73,15 +108,19 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
     };
     lower(&mut nearest, &centres[0]);
     while centres.len() < k {
-        let total: f64 = nearest.iter().sum();
+        let total: f64 = match copies {
+            None => nearest.iter().sum(),
+            Some(c) => c.iter().map(|&e| nearest[e as usize]).sum(),
+        };
         if total <= 0.0 {
             break; // every point coincides with a centre: fewer distinct points than k
         }
         let mut r = rng.next_f64() * total;
-        let mut pick = n - 1;
-        for (i, &d) in nearest.iter().enumerate() {
+        let mut pick = copy(n_copies - 1);
+        for j in 0..n_copies {
+            let d = nearest[copy(j)];
             if r < d {
-                pick = i;
+                pick = copy(j);
                 break;
             }
             r -= d;
@@ -103,7 +142,8 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
                     }
                 },
             );
-            ClusterSums::of(points, out, centres.len())
+            let w = weights.map(|w| &w[start..start + out.len()]);
+            ClusterSums::of(points, w, out, centres.len())
         })
     };
     for _ in 0..params.max_iterations.max(1) {
@@ -197,21 +237,24 @@ struct ClusterSums {
 }
 
 impl ClusterSums {
-    fn of(points: &[Feature], labels: &[u8], k: usize) -> Self {
+    /// The sums of `points` (each `weights[i]` times, once without weights)
+    /// by label.
+    fn of(points: &[Feature], weights: Option<&[u32]>, labels: &[u8], k: usize) -> Self {
         let mut s = Self {
             sum: vec![[0.0; 4]; k],
             n: vec![0; k],
             nd: vec![0; k],
         };
-        for (p, &l) in points.iter().zip(labels) {
+        for (i, (p, &l)) in points.iter().zip(labels).enumerate() {
             let j = l as usize;
+            let (w, m) = weights.map_or((1.0, 1), |w| (f64::from(w[i]), w[i] as usize));
             for (acc, &v) in s.sum[j][..3].iter_mut().zip(&p[..3]) {
-                *acc += f64::from(v);
+                *acc += f64::from(v) * w;
             }
-            s.n[j] += 1;
+            s.n[j] += m;
             if has_depth(p) {
-                s.sum[j][3] += f64::from(p[3]);
-                s.nd[j] += 1;
+                s.sum[j][3] += f64::from(p[3]) * w;
+                s.nd[j] += m;
             }
         }
         s
@@ -300,6 +343,65 @@ mod tests {
                 assert_eq!(n.to_bits(), if d < 5000.0 { d } else { 5000.0 }.to_bits());
             }
         }
+    }
+
+    /// Clustering the distinct points with their copies listed is clustering
+    /// the copies: the same seeds (the draws run over the copies), and on
+    /// three far-apart blobs the same groups.
+    #[test]
+    fn distinct_points_with_copies_cluster_as_the_copies() {
+        let mut s = crate::rng::SplitMix64::new(3);
+        let pts: Vec<Feature> = (0..300)
+            .map(|i| {
+                let base = [20.0, 120.0, 230.0][i % 3];
+                let mut v = || base + (s.next_f64() * 8.0) as f32;
+                [v(), v(), v(), f32::NAN]
+            })
+            .collect();
+        // Each point 1-5 times, the copies shuffled; one point has none.
+        let mut copies: Vec<u32> = (1..pts.len() as u32)
+            .flat_map(|i| std::iter::repeat_n(i, 1 + i as usize % 5))
+            .collect();
+        for i in (1..copies.len()).rev() {
+            copies.swap(i, (s.next_u64() % (i as u64 + 1)) as usize);
+        }
+        let gathered: Vec<Feature> = copies.iter().map(|&e| pts[e as usize]).collect();
+        for seed in 0..4 {
+            let p = KMeansParams {
+                k: 3,
+                seed,
+                ..KMeansParams::default()
+            };
+            let lw = kmeans_copies(&pts, &copies, &p);
+            let lc = kmeans(&gathered, &p);
+            for (j, &e) in copies.iter().enumerate() {
+                for (jj, &ee) in copies.iter().enumerate().step_by(7) {
+                    let same = lw[e as usize] == lw[ee as usize];
+                    assert_eq!(same, lc[j] == lc[jj], "seed {seed}: copies {j}, {jj}");
+                }
+            }
+            assert!(lc.iter().any(|&l| l != lc[0]), "the blobs were separated");
+        }
+        // No clusters in the data, one Lloyd step: any other seed would show.
+        let noise: Vec<Feature> = (0..400)
+            .map(|_| {
+                let mut v = || (s.next_f64() * 255.0) as f32;
+                [v(), v(), v(), f32::NAN]
+            })
+            .collect();
+        let copies: Vec<u32> = (0..2000).map(|_| (s.next_u64() % 400) as u32).collect();
+        let gathered: Vec<Feature> = copies.iter().map(|&e| noise[e as usize]).collect();
+        let p = KMeansParams {
+            k: 5,
+            max_iterations: 1,
+            seed: 5,
+            ..KMeansParams::default()
+        };
+        let (lw, lc) = (kmeans_copies(&noise, &copies, &p), kmeans(&gathered, &p));
+        assert!(copies.iter().zip(&lc).all(|(&e, &l)| lw[e as usize] == l));
+        let all: Vec<u32> = (0..pts.len() as u32).collect();
+        let p = KMeansParams::default();
+        assert_eq!(kmeans_copies(&pts, &all, &p), kmeans(&pts, &p));
     }
 
     #[test]

@@ -6,6 +6,7 @@ mod filter;
 pub mod gmm;
 pub mod kmeans;
 pub mod maxflow;
+mod palette;
 mod parallel;
 mod rng;
 mod score;

@@ -42,9 +42,10 @@ use image::{GrayImage, ImageBuffer, Luma, Rgb};
 use crate::error::{Error, Result};
 use crate::feature::{Feature, has_depth};
 use crate::gmm::{Gmm, Stats};
-use crate::kmeans::{KMeansParams, kmeans};
+use crate::kmeans::{KMeansParams, kmeans_copies};
 use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, Segment};
-use crate::parallel::{for_chunks_mut, map_blocks, map_chunks, row_runs};
+use crate::palette::Palette;
+use crate::parallel::{for_chunks_mut, map_blocks, map_chunks};
 use crate::score::Scorer;
 use crate::support::{fit_support_plane, neighbourhood};
 use crate::weights::{Weights, forward_steps, step};
@@ -123,6 +124,11 @@ pub struct Rect {
 }
 
 impl Rect {
+    /// Whether pixel `(x, y)` is in the box.
+    fn contains(&self, x: u32, y: u32) -> bool {
+        x.wrapping_sub(self.x) < self.width && y.wrapping_sub(self.y) < self.height
+    }
+
     /// A box from its top-left corner and size.
     #[must_use]
     pub const fn new(x: u32, y: u32, width: u32, height: u32) -> Self {
@@ -630,48 +636,6 @@ fn grown_by_one(b: Rect, width: u32, height: u32) -> Rect {
     Rect::new(x0, y0, x1 - x0, y1 - y0)
 }
 
-/// The component of every pixel outside `skip` (all pixels when `None`)
-/// under its own side's mixture, written to `comp`; returns the sum of their
-/// region costs. (A function of its own, so that it can run beside a cut.)
-fn assign_own_side(
-    features: &[Feature],
-    labels: &[Label],
-    comp: &mut [u8],
-    w: usize,
-    (bg, fg): &(Scorer, Scorer),
-    skip: Option<Rect>,
-) -> f64 {
-    let parts = crate::parallel::map_chunks_mut(comp, |start, out| {
-        let m = out.len();
-        let mut cost = vec![0.0f32; m];
-        // Only runs with both labels (a mask initialisation) need these.
-        let (mut fg_cost, mut fg_comp) = (Vec::new(), Vec::new());
-        let mut e = 0.0f64;
-        for (a, b) in row_runs(start, start + m, w, skip) {
-            let (o, r) = (a - start, b - start);
-            let n_fg = labels[a..b].iter().filter(|l| l.is_foreground()).count();
-            let first = if n_fg == b - a { &fg } else { &bg };
-            first.score(&features[a..b], &mut cost[o..r], &mut out[o..r]);
-            if n_fg > 0 && n_fg < b - a {
-                // A run with both labels (a mask initialisation): score it
-                // under the foreground model too and take each pixel's own.
-                fg_cost.resize(m, 0.0f32);
-                fg_comp.resize(m, 0u8);
-                fg.score(&features[a..b], &mut fg_cost[o..r], &mut fg_comp[o..r]);
-                for j in o..r {
-                    if labels[start + j].is_foreground() {
-                        cost[j] = fg_cost[j];
-                        out[j] = fg_comp[j];
-                    }
-                }
-            }
-            e += cost[o..r].iter().map(|&c| f64::from(c)).sum::<f64>();
-        }
-        e
-    });
-    parts.into_iter().sum()
-}
-
 /// Boundary energy of `labels` (a `w` x `h` image) over the pairs with at
 /// least one pixel in `b` (Eq. 4). A function of its own, so that it can run
 /// beside a cut.
@@ -711,8 +675,8 @@ fn boundary_in_box(
     parts.into_iter().sum()
 }
 
-/// Region costs of both labels, and their best components, for a box pixel
-/// (as the batched scorer computes them, in f32; sums are taken in f64).
+/// Region costs of both labels, and their best components, for a palette
+/// entry (as the batched scorer computes them, in f32; sums are taken in f64).
 #[derive(Debug, Clone, Copy)]
 struct BoxCost {
     cb: f32,
@@ -726,8 +690,14 @@ struct State {
     height: u32,
     features: Vec<Feature>,
     labels: Vec<Label>,
-    /// Component of every pixel in its side's mixture.
-    comp: Vec<u8>,
+    /// The distinct features: the models' work is done once per entry.
+    palette: Palette,
+    /// Per palette entry, its component in each side's mixture
+    /// (`[background, foreground]`).
+    comp: Vec<[u8; 2]>,
+    /// Per palette entry, its pixels of each side outside the box of free
+    /// pixels (whose labels never change).
+    outside: Vec<[u32; 2]>,
     /// Boundary weights.
     weights: Weights,
     /// The box of free pixels (graph nodes); `None` when nothing is free.
@@ -752,7 +722,6 @@ impl State {
         labels: Vec<Label>,
         p: &GrabCutParams,
     ) -> Result<Self> {
-        let n = features.len();
         let (n_bg, n_fg) = labels.iter().fold((0usize, 0usize), |(b, f), l| {
             if l.is_foreground() {
                 (b, f + 1)
@@ -779,15 +748,26 @@ impl State {
             // Four times the scene's depth variance: "could be anywhere".
             (mean, (4.0 * (ss / c - mean * mean)).max(1.0))
         });
-        let region = free_bbox(&labels, width, height).map(|b| grown_by_one(b, width, height));
+        let free = free_bbox(&labels, width, height);
+        let region = free.map(|b| grown_by_one(b, width, height));
         let weights = Weights::new(&features, width, height, p, use_depth, region);
-        let comp = vec![0u8; n];
+        let palette = Palette::of(&features);
+        let mut outside = vec![[0u32; 2]; palette.len()];
+        for (i, (&e, l)) in palette.index.iter().zip(&labels).enumerate() {
+            let (x, y) = ((i % width as usize) as u32, (i / width as usize) as u32);
+            if !free.is_some_and(|b| b.contains(x, y)) {
+                outside[e as usize][usize::from(l.is_foreground())] += 1;
+            }
+        }
+        let comp = vec![[0u8; 2]; palette.len()];
         let mut state = Self {
             width,
             height,
             features,
             labels,
+            palette,
             comp,
+            outside,
             weights,
             bbox: None,
             folded: Vec::new(),
@@ -805,52 +785,52 @@ impl State {
     }
 
     /// k-means per side, then one assignment and fit (OpenCV's first iteration
-    /// before its cut).
+    /// before its cut), on the palette entries weighted by their pixels.
     fn init_models(&mut self, p: &GrabCutParams) {
         let k = p.components;
+        let counts = self.side_counts(free_bbox(&self.labels, self.width, self.height));
+        // Per side: its palette entries (numbered locally) and the entry of
+        // each of its pixels in pixel order, so that k-means draws its seeds
+        // from the pixels as if it clustered them one by one.
+        let n = self.palette.len();
+        let mut local = [vec![u32::MAX; n], vec![u32::MAX; n]];
+        let mut entries: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+        let mut copies: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+        for (&e, l) in self.palette.index.iter().zip(&self.labels) {
+            let (s, e) = (usize::from(l.is_foreground()), e as usize);
+            if local[s][e] == u32::MAX {
+                local[s][e] = entries[s].len() as u32;
+                entries[s].push(e);
+            }
+            copies[s].push(local[s][e]);
+        }
         // Both sides' k-means at once: each has sequential steps (the seeding's
         // draws, the centre updates) that leave a core idle.
-        let side = |fg_side: bool| {
-            let idx: Vec<usize> = (0..self.labels.len())
-                .filter(|&i| self.labels[i].is_foreground() == fg_side)
-                .collect();
-            let pts: Vec<Feature> = idx.iter().map(|&i| self.features[i]).collect();
+        let colours = &self.palette.colours;
+        let side = |s: usize| {
+            let pts: Vec<Feature> = entries[s].iter().map(|&e| colours[e]).collect();
             let km = KMeansParams {
                 k,
                 max_iterations: p.kmeans_iterations,
-                seed: p.seed.wrapping_add(u64::from(fg_side)),
+                seed: p.seed.wrapping_add(s as u64),
                 ..KMeansParams::default()
             };
-            (idx, kmeans(&pts, &km))
+            kmeans_copies(&pts, &copies[s], &km)
         };
-        let (bg, fg) = crate::parallel::join(|| side(false), || side(true));
-        for (idx, lab) in [bg, fg] {
-            for (&i, &l) in idx.iter().zip(&lab) {
-                self.comp[i] = l;
+        let (bg, fg) = crate::parallel::join(|| side(0), || side(1));
+        for (s, lab) in [bg, fg].into_iter().enumerate() {
+            for (&e, &l) in entries[s].iter().zip(&lab) {
+                self.comp[e][s] = l;
             }
         }
-        let (sb, sf) = self.statistics(k);
+        let (sb, sf) = self.statistics(k, &counts);
         self.bg = Gmm::fit(&sb, None, self.depth_fallback);
         self.fg = Gmm::fit(&sf, None, self.depth_fallback);
-        let scorers = self.scorers(p.data_term);
-        self.assign_own_side(&scorers, None);
-        let (sb, sf) = self.statistics(k);
+        let table = self.score_palette(&self.scorers(p.data_term));
+        self.assign(&table);
+        let (sb, sf) = self.statistics(k, &counts);
         self.bg = Gmm::fit(&sb, Some(&self.bg), self.depth_fallback);
         self.fg = Gmm::fit(&sf, Some(&self.fg), self.depth_fallback);
-    }
-
-    /// The component of every pixel outside `skip` (all pixels when `None`)
-    /// under its own side's mixture; returns the sum of their region costs.
-    fn assign_own_side(&mut self, scorers: &(Scorer, Scorer), skip: Option<Rect>) -> f64 {
-        let w = self.width as usize;
-        assign_own_side(
-            &self.features,
-            &self.labels,
-            &mut self.comp,
-            w,
-            scorers,
-            skip,
-        )
     }
 
     /// Both mixtures prepared for batched scoring.
@@ -861,24 +841,97 @@ impl State {
         )
     }
 
-    /// Sufficient statistics per (side, component), summed chunk by chunk in order.
-    fn statistics(&self, k: usize) -> (Vec<Stats>, Vec<Stats>) {
-        let parts = map_chunks(self.labels.len(), |a, b| {
-            let mut sb = vec![Stats::default(); k];
-            let mut sf = vec![Stats::default(); k];
-            for i in a..b {
-                let s = if self.labels[i].is_foreground() {
-                    &mut sf
-                } else {
-                    &mut sb
+    /// Both labels' region costs and components for every palette entry.
+    fn score_palette(&self, (bg, fg): &(Scorer, Scorer)) -> Vec<BoxCost> {
+        let zero = BoxCost {
+            cb: 0.0,
+            cf: 0.0,
+            kb: 0,
+            kf: 0,
+        };
+        let colours = &self.palette.colours;
+        let mut costs = vec![zero; colours.len()];
+        for_chunks_mut(&mut costs, |start, out| {
+            let m = out.len();
+            let (mut cb, mut cf) = (vec![0.0f32; m], vec![0.0f32; m]);
+            let (mut kb, mut kf) = (vec![0u8; m], vec![0u8; m]);
+            let f = &colours[start..start + m];
+            bg.score(f, &mut cb, &mut kb);
+            fg.score(f, &mut cf, &mut kf);
+            for (j, c) in out.iter_mut().enumerate() {
+                *c = BoxCost {
+                    cb: cb[j],
+                    cf: cf[j],
+                    kb: kb[j],
+                    kf: kf[j],
                 };
-                s[usize::from(self.comp[i]).min(k - 1)].add(&self.features[i]);
             }
-            (sb, sf)
+        });
+        costs
+    }
+
+    /// Every entry's component in each side's mixture: the best under the
+    /// models that scored `table`.
+    fn assign(&mut self, table: &[BoxCost]) {
+        for (c, t) in self.comp.iter_mut().zip(table) {
+            *c = [t.kb, t.kf];
+        }
+    }
+
+    /// The region costs of the pixels outside the box of free pixels, under
+    /// the models that scored `table` (chunk sums added in order).
+    fn outside_cost(&self, table: &[BoxCost]) -> f64 {
+        let parts = map_chunks(table.len(), |a, b| {
+            (a..b)
+                .map(|e| {
+                    let ([nb, nf], t) = (self.outside[e], table[e]);
+                    f64::from(nb) * f64::from(t.cb) + f64::from(nf) * f64::from(t.cf)
+                })
+                .sum::<f64>()
+        });
+        parts.into_iter().sum()
+    }
+
+    /// Pixels per palette entry and side (`[background, foreground]`): those
+    /// outside the box of free pixels, and those of box `b` under the
+    /// current labels.
+    fn side_counts(&self, b: Option<Rect>) -> Vec<[u32; 2]> {
+        let mut counts = self.outside.clone();
+        if let Some(b) = b {
+            let w = self.width as usize;
+            for y in b.y as usize..(b.y + b.height) as usize {
+                let row = y * w + b.x as usize..y * w + (b.x + b.width) as usize;
+                for (&e, l) in self.palette.index[row.clone()]
+                    .iter()
+                    .zip(&self.labels[row])
+                {
+                    counts[e as usize][usize::from(l.is_foreground())] += 1;
+                }
+            }
+        }
+        counts
+    }
+
+    /// Sufficient statistics per (side, component) of the pixels counted in
+    /// `counts` (see [`State::side_counts`]), entry by entry, summed chunk by
+    /// chunk in order.
+    fn statistics(&self, k: usize, counts: &[[u32; 2]]) -> (Vec<Stats>, Vec<Stats>) {
+        let colours = &self.palette.colours;
+        let parts = map_chunks(counts.len(), |a, b| {
+            let mut sides = [vec![Stats::default(); k], vec![Stats::default(); k]];
+            for e in a..b {
+                for (s, side) in sides.iter_mut().enumerate() {
+                    if counts[e][s] > 0 {
+                        let j = usize::from(self.comp[e][s]).min(k - 1);
+                        side[j].add_weighted(&colours[e], f64::from(counts[e][s]));
+                    }
+                }
+            }
+            sides
         });
         let mut sb = vec![Stats::default(); k];
         let mut sf = vec![Stats::default(); k];
-        for (pb, pf) in parts {
+        for [pb, pf] in parts {
             for j in 0..k {
                 sb[j].merge(&pb[j]);
                 sf[j].merge(&pf[j]);
@@ -1000,18 +1053,20 @@ impl State {
             // 1. Region costs of both labels (and their components) for the box,
             //    and of the fixed label for the other pixels, under the current models.
             let scorers = self.scorers(p.data_term);
-            let costs = self.box_costs(&scorers, bbox);
+            let table = self.score_palette(&scorers);
+            let index = &self.palette.index;
             // Row sums in parallel, added in row order (the bits of a serial sum).
             let unary_box = |labels: &[Label]| -> f64 {
                 let row_sums = map_blocks(bh, ROW_BLOCK, |a, e| {
                     rows()
                         .skip(a)
                         .take(e - a)
-                        .map(|(q, i)| {
-                            costs[q]
+                        .map(|(_, i)| {
+                            index[i.clone()]
                                 .iter()
                                 .zip(&labels[i])
-                                .map(|(c, l)| {
+                                .map(|(&e, l)| {
+                                    let c = table[e as usize];
                                     f64::from(if l.is_foreground() { c.cf } else { c.cb })
                                 })
                                 .sum::<f64>()
@@ -1021,12 +1076,14 @@ impl State {
                 row_sums.iter().flatten().sum::<f64>()
             };
             let unary_before = unary_box(&self.labels);
+            let outside = self.outside_cost(&table);
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
             // In the graph's node order; freed before the cut.
             let tlinks = transposed_with(bw, bh, |r, c| {
-                let (cost, (fs, ft)) = (costs[r * bw + c], folded[r * bw + c]);
+                let cost = table[index[row_of(r) + c] as usize];
+                let (fs, ft) = folded[r * bw + c];
                 let (cb, cf) = (f64::from(cost.cb), f64::from(cost.cf));
                 let (src, snk) = match labels[row_of(r) + c] {
                     Label::Background => (0.0, lambda),
@@ -1047,20 +1104,15 @@ impl State {
             });
             graph.set_all_terminal_capacities(&tlinks)?;
             drop(tlinks);
-            // Beside the cut, the other pixels' components and costs under the
-            // same models (they do not depend on the cut; the cut's second core
-            // is often idle).
-            let (features, comp) = (&self.features, &mut self.comp);
-            let (weights, height) = (&self.weights, self.height as usize);
+            // Before the first cut, beside it (the cut's second core is often
+            // idle): pairs away from the box never change, so their boundary
+            // energy is a constant.
+            let (features, weights, height) = (&self.features, &self.weights, self.height as usize);
             let first = self.energies.is_empty();
-            let (solved, (outside, initial)) = crate::parallel::join(
+            let (solved, initial) = crate::parallel::join(
                 || graph.maxflow(),
                 || {
-                    let outside =
-                        assign_own_side(features, labels, comp, width, &scorers, Some(bbox));
-                    // Before the first cut: pairs away from the box never change, so
-                    // their boundary energy is a constant.
-                    let initial = first.then(|| {
+                    first.then(|| {
                         let steps = forward_steps(p.neighbourhood);
                         let in_box = |b| {
                             boundary_in_box(labels, weights, features, (width, height), steps, b)
@@ -1068,8 +1120,7 @@ impl State {
                         let whole = in_box(Rect::new(0, 0, width as u32, height as u32));
                         let near = in_box(bbox);
                         (whole - near, near)
-                    });
-                    (outside, initial)
+                    })
                 },
             );
             if let Some((constant, in_box)) = initial {
@@ -1122,15 +1173,11 @@ impl State {
                 self.converged = true;
                 return Ok(());
             }
-            // 3. Assignment (box pixels: the components found above with these
-            //    same models) and refit.
-            for (q, i) in rows() {
-                let (labels, comp) = (&self.labels[i.clone()], &mut self.comp[i]);
-                for ((k, l), c) in comp.iter_mut().zip(labels).zip(&costs[q]) {
-                    *k = if l.is_foreground() { c.kf } else { c.kb };
-                }
-            }
-            let (sb, sf) = self.statistics(k);
+            // 3. Assignment (the components found above with these same
+            //    models) and refit.
+            self.assign(&table);
+            let counts = self.side_counts(Some(bbox));
+            let (sb, sf) = self.statistics(k, &counts);
             let keep = p.data_term == DataTerm::BestComponent;
             let (bg, fg) = (
                 Gmm::fit(&sb, keep.then_some(&self.bg), self.depth_fallback),
@@ -1143,40 +1190,6 @@ impl State {
             ));
         }
         Ok(())
-    }
-
-    /// Both labels' region costs and components for every box pixel.
-    fn box_costs(&self, (bg, fg): &(Scorer, Scorer), bbox: Rect) -> Vec<BoxCost> {
-        let (bw, width) = (bbox.width as usize, self.width as usize);
-        let zero = BoxCost {
-            cb: 0.0,
-            cf: 0.0,
-            kb: 0,
-            kf: 0,
-        };
-        let mut costs = vec![zero; bw * bbox.height as usize];
-        for_chunks_mut(&mut costs, |start, out| {
-            let m = out.len();
-            let (mut cb, mut cf) = (vec![0.0f32; m], vec![0.0f32; m]);
-            let (mut kb, mut kf) = (vec![0u8; m], vec![0u8; m]);
-            // Runs along one box row are contiguous in the image.
-            for (a, b) in row_runs(start, start + m, bw, None) {
-                let i = box_to_image(bbox, width, a);
-                let f = &self.features[i..i + (b - a)];
-                let (o, r) = (a - start, b - start);
-                bg.score(f, &mut cb[o..r], &mut kb[o..r]);
-                fg.score(f, &mut cf[o..r], &mut kf[o..r]);
-            }
-            for (j, c) in out.iter_mut().enumerate() {
-                *c = BoxCost {
-                    cb: cb[j],
-                    cf: cf[j],
-                    kb: kb[j],
-                    kf: kf[j],
-                };
-            }
-        });
-        costs
     }
 
     fn finish(self) -> Segmentation {
@@ -1253,17 +1266,11 @@ mod tests {
                 let labels = initial_labels(Init::Mask(&mask), w, h).unwrap();
                 let feats = features(&img, None::<Depth<'_, Vec<u16>>>, &p, &labels).unwrap();
                 let mut st = State::new(w, h, feats, labels, &p).unwrap();
-                let scorers = st.scorers(p.data_term);
-                let costs = st.box_costs(&scorers, b);
-                let mut comp = st.comp.clone();
-                let outside = assign_own_side(
-                    &st.features,
-                    &st.labels,
-                    &mut comp,
-                    w as usize,
-                    &scorers,
-                    Some(b),
-                );
+                let table = st.score_palette(&st.scorers(p.data_term));
+                let costs: Vec<BoxCost> = (0..(bw * bh) as usize)
+                    .map(|q| table[st.palette.index[box_to_image(b, w as usize, q)] as usize])
+                    .collect();
+                let outside = st.outside_cost(&table);
                 let steps = forward_steps(neighbourhood);
                 let whole = Rect::new(0, 0, w, h);
                 let dims = (w as usize, h as usize);
