@@ -22,28 +22,93 @@ pub(crate) struct Palette {
     pub(crate) index: Vec<u32>,
 }
 
-/// A vector's bits, every NaN (a missing depth) made the same.
-#[inline]
-fn key(f: &Feature) -> [u32; 4] {
-    f.map(|v| if v.is_nan() { f32::NAN } else { v }.to_bits())
+/// How a palette tells vectors apart: a key per vector, equal exactly when
+/// the vectors are (every NaN, a missing depth, counting as one value).
+trait Key: Copy + Eq {
+    /// Whether the vector has a key of this kind (branch-free, so that a
+    /// check of every pixel vectorises).
+    fn fits(f: &Feature) -> bool;
+    /// The key of a vector that fits.
+    fn of(f: &Feature) -> Self;
+    /// A well-mixed hash of the key; slots are taken from its top bits.
+    fn hash(&self) -> u64;
 }
 
-/// A slot for `k` in a table of `2^bits` slots (Fibonacci hashing of the
-/// mixed bits).
-#[inline]
-fn slot(k: &[u32; 4], bits: u32) -> usize {
-    let mut h = 0u64;
-    for &v in k {
-        h = (h ^ u64::from(v)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        h ^= h >> 29;
+/// Any vector: its bits.
+impl Key for [u32; 4] {
+    #[inline]
+    fn fits(_: &Feature) -> bool {
+        true
     }
-    (h.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - bits)) as usize
+
+    #[inline]
+    fn of(f: &Feature) -> Self {
+        f.map(|v| if v.is_nan() { f32::NAN } else { v }.to_bits())
+    }
+
+    #[inline]
+    fn hash(&self) -> u64 {
+        let lo = u64::from(self[0]) | u64::from(self[1]) << 32;
+        let hi = u64::from(self[2]) | u64::from(self[3]) << 32;
+        (lo.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ hi).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+    }
+}
+
+/// A colour of 8-bit channels without depth (a photo's pixel): 24 bits, so
+/// a slot takes 8 bytes and the table of a photo's colours stays in cache.
+impl Key for u32 {
+    #[inline]
+    fn fits(f: &Feature) -> bool {
+        // `as` saturates (NaN to 0): a channel is a byte exactly when it
+        // survives the round trip.
+        let byte = |v: f32| (v as u32).min(256) as f32 == v;
+        f[3].is_nan() & byte(f[0]) & byte(f[1]) & byte(f[2])
+    }
+
+    #[inline]
+    fn of(f: &Feature) -> Self {
+        f[0] as u32 | (f[1] as u32) << 8 | (f[2] as u32) << 16
+    }
+
+    #[inline]
+    fn hash(&self) -> u64 {
+        u64::from(*self).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    }
+}
+
+/// An open-addressing hash table from keys to entries, kept at most half
+/// full; a slot holds its key, so a probe reads one place.
+struct Table<K> {
+    slots: Vec<(K, u32)>,
+    bits: u32,
+}
+
+impl<K: Key> Table<K> {
+    fn new(bits: u32, blank: K) -> Self {
+        Self {
+            slots: vec![(blank, EMPTY); 1 << bits],
+            bits,
+        }
+    }
+
+    /// The slot holding `k`, or the empty one where it goes.
+    #[inline]
+    fn find(&self, k: K) -> usize {
+        let mask = self.slots.len() - 1;
+        let mut s = (k.hash() >> (64 - self.bits)) as usize;
+        loop {
+            let (key, e) = self.slots[s];
+            if e == EMPTY || key == k {
+                return s;
+            }
+            s = (s + 1) & mask;
+        }
+    }
 }
 
 impl Palette {
     /// The palette of `features`: serial, so the order of the entries is the
-    /// same with any number of threads. An open-addressing hash table, kept at
-    /// most half full.
+    /// same with any number of threads.
     ///
     /// # Panics
     /// With `u32::MAX` pixels or more (16 GiB of features).
@@ -52,45 +117,49 @@ impl Palette {
             features.len() < EMPTY as usize,
             "too many pixels for a palette"
         );
+        Self::with_keys::<u32>(features, 0).unwrap_or_else(|| {
+            Self::with_keys::<[u32; 4]>(features, [0; 4]).expect("every vector has its bits")
+        })
+    }
+
+    /// The palette, if every vector has a key of type `K`.
+    fn with_keys<K: Key>(features: &[Feature], blank: K) -> Option<Self> {
+        if !features.iter().fold(true, |all, f| all & K::fits(f)) {
+            return None;
+        }
         let mut colours: Vec<Feature> = Vec::new();
-        let mut keys: Vec<[u32; 4]> = Vec::new();
         let mut index = Vec::with_capacity(features.len());
-        let mut bits = 10u32;
-        let mut table = vec![EMPTY; 1 << bits];
+        let mut table = Table::new(12, blank);
+        // Neighbouring pixels often share a colour: the last one is checked first.
+        let mut last = (blank, EMPTY);
         for f in features {
-            let k = key(f);
-            let mut s = slot(&k, bits);
-            let found = loop {
-                match table[s] {
-                    EMPTY => break None,
-                    e if keys[e as usize] == k => break Some(e),
-                    _ => s = (s + 1) & (table.len() - 1),
-                }
-            };
-            let e = match found {
-                Some(e) => e,
-                None => {
+            let k = K::of(f);
+            if last.1 != EMPTY && last.0 == k {
+                index.push(last.1);
+                continue;
+            }
+            let s = table.find(k);
+            let e = match table.slots[s].1 {
+                EMPTY => {
                     let e = colours.len() as u32;
-                    table[s] = e;
+                    table.slots[s] = (k, e);
                     colours.push(*f);
-                    keys.push(k);
-                    if 2 * keys.len() > table.len() {
-                        bits += 1;
-                        table = vec![EMPTY; 1 << bits];
-                        for (j, k) in keys.iter().enumerate() {
-                            let mut s = slot(k, bits);
-                            while table[s] != EMPTY {
-                                s = (s + 1) & (table.len() - 1);
-                            }
-                            table[s] = j as u32;
+                    if 2 * colours.len() > table.slots.len() {
+                        let mut bigger = Table::new(table.bits + 1, blank);
+                        for &(k, e) in table.slots.iter().filter(|s| s.1 != EMPTY) {
+                            let s = bigger.find(k);
+                            bigger.slots[s] = (k, e);
                         }
+                        table = bigger;
                     }
                     e
                 }
+                e => e,
             };
+            last = (k, e);
             index.push(e);
         }
-        Self { colours, index }
+        Some(Self { colours, index })
     }
 
     /// The number of distinct vectors.
@@ -125,9 +194,9 @@ mod tests {
         // 6^3 colours, each with depth 0.5 or missing.
         assert_eq!(p.len(), 2 * 216);
         for (f, &e) in features.iter().zip(&p.index) {
-            assert_eq!(key(f), key(&p.colours[e as usize]));
+            assert_eq!(<[u32; 4]>::of(f), <[u32; 4]>::of(&p.colours[e as usize]));
         }
-        let mut keys: Vec<_> = p.colours.iter().map(key).collect();
+        let mut keys: Vec<_> = p.colours.iter().map(<[u32; 4]>::of).collect();
         keys.sort_unstable();
         keys.dedup();
         assert_eq!(keys.len(), p.len(), "an entry is listed twice");

@@ -124,11 +124,6 @@ pub struct Rect {
 }
 
 impl Rect {
-    /// Whether pixel `(x, y)` is in the box.
-    fn contains(&self, x: u32, y: u32) -> bool {
-        x.wrapping_sub(self.x) < self.width && y.wrapping_sub(self.y) < self.height
-    }
-
     /// A box from its top-left corner and size.
     #[must_use]
     pub const fn new(x: u32, y: u32, width: u32, height: u32) -> Self {
@@ -753,9 +748,21 @@ impl State {
         let weights = Weights::new(&features, width, height, p, use_depth, region);
         let palette = Palette::of(&features);
         let mut outside = vec![[0u32; 2]; palette.len()];
-        for (i, (&e, l)) in palette.index.iter().zip(&labels).enumerate() {
-            let (x, y) = ((i % width as usize) as u32, (i / width as usize) as u32);
-            if !free.is_some_and(|b| b.contains(x, y)) {
+        let w = width as usize;
+        for (y, (entries, labels)) in palette.index.chunks(w).zip(labels.chunks(w)).enumerate() {
+            // The row's part outside the free box: all of it, or the two
+            // sides of the box.
+            let (a, b) = match free {
+                Some(r) if (r.y..r.y + r.height).contains(&(y as u32)) => {
+                    (r.x as usize, (r.x + r.width) as usize)
+                }
+                _ => (w, w),
+            };
+            for (&e, l) in entries[..a]
+                .iter()
+                .zip(&labels[..a])
+                .chain(entries[b..].iter().zip(&labels[b..]))
+            {
                 outside[e as usize][usize::from(l.is_foreground())] += 1;
             }
         }
