@@ -1,8 +1,9 @@
-//! The per-pixel hot loop of GrabCut: a mixture's region costs for many pixels
+//! The hot loop of GrabCut: a mixture's region costs for many feature vectors
 //! at once.
 //!
-//! Every iteration scores every pixel under one or both mixtures (Eq. 3), which
-//! is most of GrabCut's arithmetic. [`Gmm::cost_and_component`] does it for one
+//! Every iteration scores every distinct colour of the image (its palette
+//! entries) under both mixtures (Eq. 3), which is most of GrabCut's
+//! arithmetic. [`Gmm::cost_and_component`] does it for one
 //! pixel in f64, one component after another; a [`Scorer`] does the same in f32
 //! for a batch of [`BATCH`] pixels, component by component over the batch, so the
 //! compiler vectorises across pixels, and it replaces libm's `exp` and `ln` by
