@@ -673,7 +673,7 @@ fn boundary_in_box(
 /// Region costs of both labels, and their best components, for a palette
 /// entry (as the batched scorer computes them, in f32; sums are taken in f64).
 #[derive(Debug, Clone, Copy)]
-struct BoxCost {
+struct EntryCost {
     cb: f32,
     cf: f32,
     kb: u8,
@@ -849,8 +849,8 @@ impl State {
     }
 
     /// Both labels' region costs and components for every palette entry.
-    fn score_palette(&self, (bg, fg): &(Scorer, Scorer)) -> Vec<BoxCost> {
-        let zero = BoxCost {
+    fn score_palette(&self, (bg, fg): &(Scorer, Scorer)) -> Vec<EntryCost> {
+        let zero = EntryCost {
             cb: 0.0,
             cf: 0.0,
             kb: 0,
@@ -866,7 +866,7 @@ impl State {
             bg.score(f, &mut cb, &mut kb);
             fg.score(f, &mut cf, &mut kf);
             for (j, c) in out.iter_mut().enumerate() {
-                *c = BoxCost {
+                *c = EntryCost {
                     cb: cb[j],
                     cf: cf[j],
                     kb: kb[j],
@@ -879,7 +879,7 @@ impl State {
 
     /// Every entry's component in each side's mixture: the best under the
     /// models that scored `table`.
-    fn assign(&mut self, table: &[BoxCost]) {
+    fn assign(&mut self, table: &[EntryCost]) {
         for (c, t) in self.comp.iter_mut().zip(table) {
             *c = [t.kb, t.kf];
         }
@@ -887,7 +887,7 @@ impl State {
 
     /// The region costs of the pixels outside the box of free pixels, under
     /// the models that scored `table` (chunk sums added in order).
-    fn outside_cost(&self, table: &[BoxCost]) -> f64 {
+    fn outside_cost(&self, table: &[EntryCost]) -> f64 {
         let parts = map_chunks(table.len(), |a, b| {
             (a..b)
                 .map(|e| {
@@ -1057,8 +1057,9 @@ impl State {
         let (mut boundary, mut boundary_const) = (0.0, 0.0);
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         for _ in 0..p.max_iterations {
-            // 1. Region costs of both labels (and their components) for the box,
-            //    and of the fixed label for the other pixels, under the current models.
+            // 1. Region costs of both labels (and their components) for every
+            //    palette entry under the current models; the box's pixels and
+            //    the fixed others read theirs from it.
             let scorers = self.scorers(p.data_term);
             let table = self.score_palette(&scorers);
             let index = &self.palette.index;
@@ -1274,7 +1275,7 @@ mod tests {
                 let feats = features(&img, None::<Depth<'_, Vec<u16>>>, &p, &labels).unwrap();
                 let mut st = State::new(w, h, feats, labels, &p).unwrap();
                 let table = st.score_palette(&st.scorers(p.data_term));
-                let costs: Vec<BoxCost> = (0..(bw * bh) as usize)
+                let costs: Vec<EntryCost> = (0..(bw * bh) as usize)
                     .map(|q| table[st.palette.index[box_to_image(b, w as usize, q)] as usize])
                     .collect();
                 let outside = st.outside_cost(&table);
