@@ -60,8 +60,8 @@ impl Key for u32 {
     #[inline]
     fn fits(f: &Feature) -> bool {
         // `as` saturates (NaN to 0): a channel is a byte exactly when it
-        // survives the round trip.
-        let byte = |v: f32| (v as u32).min(256) as f32 == v;
+        // survives the round trip (-0 counts as 0, which it equals).
+        let byte = |v: f32| (v as u32).min(255) as f32 == v;
         f[3].is_nan() & byte(f[0]) & byte(f[1]) & byte(f[2])
     }
 
@@ -212,5 +212,45 @@ mod tests {
                 })
                 .all(|ok| ok)
         );
+    }
+
+    /// Photo colours take the compact keys; the result is the one the full
+    /// bits give. A colour off the byte grid (or a depth) makes the whole
+    /// palette fall back to the full bits.
+    #[test]
+    fn compact_keys_give_the_full_keys_palette() {
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let mut features: Vec<Feature> = (0..50_000)
+            .map(|_| {
+                let v = rng.next_u64();
+                let c = |s: u32| ((v >> s) % 40 * 6) as f32;
+                [c(0), c(8), c(16), f32::NAN]
+            })
+            .collect();
+        let compact = Palette::with_keys::<u32>(&features, 0).expect("8-bit colours");
+        let full = Palette::with_keys::<[u32; 4]>(&features, [0; 4]).expect("always");
+        assert_eq!(compact.index, full.index);
+        assert!(
+            compact
+                .colours
+                .iter()
+                .zip(&full.colours)
+                .all(|(a, b)| a[..3] == b[..3])
+        );
+        assert_eq!(compact.index, Palette::of(&features).index);
+        for odd in [
+            [0.5, 0.0, 0.0, f32::NAN],
+            [256.0, 0.0, 0.0, f32::NAN],
+            [1.0, 2.0, 3.0, 0.25],
+        ] {
+            assert!(!<u32 as Key>::fits(&odd), "{odd:?}");
+            features[7] = odd;
+            assert!(Palette::with_keys::<u32>(&features, 0).is_none());
+            let p = Palette::of(&features);
+            assert_eq!(
+                <[u32; 4]>::of(&p.colours[p.index[7] as usize]),
+                <[u32; 4]>::of(&odd)
+            );
+        }
     }
 }
