@@ -25,8 +25,8 @@ pub(crate) struct Palette {
 /// How a palette tells vectors apart: a key per vector, equal exactly when
 /// the vectors are (every NaN, a missing depth, counting as one value).
 trait Key: Copy + Eq {
-    /// Whether the vector has a key of this kind (branch-free, so that a
-    /// check of every pixel vectorises).
+    /// Whether the vector has a key of this kind (checked for every pixel,
+    /// in one pass, before any is listed).
     fn fits(f: &Feature) -> bool;
     /// The key of a vector that fits.
     fn of(f: &Feature) -> Self;
@@ -55,7 +55,7 @@ impl Key for [u32; 4] {
 }
 
 /// A colour of 8-bit channels without depth (a photo's pixel): 24 bits, so
-/// a slot takes 8 bytes and the table of a photo's colours stays in cache.
+/// a slot takes 8 bytes instead of 20.
 impl Key for u32 {
     #[inline]
     fn fits(f: &Feature) -> bool {
