@@ -57,8 +57,9 @@ pub fn kmeans(points: &[Feature], params: &KMeansParams) -> Vec<u8> {
 /// [`kmeans`] of the points `copies` lists (indices into `points`, one per
 /// copy, in order: a palette of distinct colours and the entry of each
 /// pixel), computed once per distinct point with its number of copies as a
-/// weight; returns a cluster per entry of `points` (entries without a copy
-/// take the nearest centre too). The k-means++ draws run over the copies in
+/// weight; returns a cluster per entry of `points`, each of which should have
+/// a copy (one without takes a label, but it may name a cluster dropped as
+/// empty). The k-means++ draws run over the copies in
 /// order, so the seeds are those of [`kmeans`] of the gathered copies, bit for
 /// bit; the Lloyd sums are the same up to the order of floating-point sums.
 ///
