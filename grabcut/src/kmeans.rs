@@ -78,13 +78,8 @@ fn cluster(points: &[Feature], copies: Option<&[u32]>, params: &KMeansParams) ->
         w
     });
     let weights = weights.as_deref();
-    let (n_copies, distinct) = match weights {
-        None => (n, n),
-        Some(w) => (
-            copies.map_or(0, <[u32]>::len),
-            w.iter().filter(|&&v| v > 0).count(),
-        ),
-    };
+    let n_copies = copies.map_or(n, <[u32]>::len);
+    let distinct = weights.map_or(n, |w| w.iter().filter(|&&v| v > 0).count());
     if n_copies == 0 || params.k == 0 {
         return vec![0; n];
     }

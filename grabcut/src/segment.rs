@@ -786,16 +786,17 @@ impl State {
             converged: false,
             lambda: 9.0 * p.gamma,
         };
-        state.init_models(p);
-        state.build_graph(p)?;
+        state.init_models(p, free);
+        state.build_graph(p, free)?;
         Ok(state)
     }
 
     /// k-means per side, then one assignment and fit (OpenCV's first iteration
-    /// before its cut), on the palette entries weighted by their pixels.
-    fn init_models(&mut self, p: &GrabCutParams) {
+    /// before its cut), on the palette entries weighted by their pixels;
+    /// `free` is the box of free pixels ([`free_bbox`] of the labels).
+    fn init_models(&mut self, p: &GrabCutParams, free: Option<Rect>) {
         let k = p.components;
-        let counts = self.side_counts(free_bbox(&self.labels, self.width, self.height));
+        let counts = self.side_counts(free);
         // Per side: its palette entries (numbered locally) and the entry of
         // each of its pixels in pixel order, so that k-means draws its seeds
         // from the pixels as if it clustered them one by one.
@@ -954,11 +955,11 @@ impl State {
         boundary_in_box(&self.labels, &self.weights, &self.features, dims, steps, b)
     }
 
-    /// The graph over the box of free pixels, with its n-links; hard neighbours
-    /// outside the box folded into t-link constants.
-    fn build_graph(&mut self, p: &GrabCutParams) -> Result<()> {
+    /// The graph over `free`, the box of free pixels, with its n-links; hard
+    /// neighbours outside the box folded into t-link constants.
+    fn build_graph(&mut self, p: &GrabCutParams, free: Option<Rect>) -> Result<()> {
         let (w, h) = (self.width as usize, self.height as usize);
-        let Some(bbox) = free_bbox(&self.labels, self.width, self.height) else {
+        let Some(bbox) = free else {
             return Ok(()); // nothing to decide
         };
         let (x0, y0) = (bbox.x as usize, bbox.y as usize);

@@ -681,9 +681,10 @@ impl<C: Capacity> Core<C> {
     }
 
     /// [`Core::solve`], stopping early once `stop` is set (checked before
-    /// each growth step, when an augmentation's orphans have all been
-    /// adopted or freed, so the flow and the trees are valid). Returns whether the solve finished; if it stopped, the nodes
-    /// still to grow are left for [`Core::take_active`].
+    /// each growth step, when an augmentation's orphans have all been adopted
+    /// or freed, so the flow and the trees are valid). Returns whether the
+    /// solve finished; if it stopped, the nodes still to grow are left for
+    /// [`Core::take_active`].
     pub(crate) fn solve_until<T: Topology>(
         &mut self,
         topo: &T,

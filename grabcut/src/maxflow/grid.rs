@@ -679,10 +679,9 @@ impl<C: Capacity> GridGraph<C> {
     /// stops the other if it is still running (a photo's hard part is seldom
     /// split evenly: astronaut_1024's halves took 2.1 and 0.3 s). The stopped
     /// band's flow and trees are as valid as a finished band's, with some
-    /// nodes still to grow; its layers
-    /// are split in two and solved in parallel from that state (a reused
-    /// solve, with those nodes active), and so on for up to [`ROUNDS`]
-    /// rounds. The join then starts from the nodes beside every cut and those
+    /// nodes still to grow; its layers are split in two and solved in
+    /// parallel from that state (a reused solve, with those nodes active),
+    /// and so on for up to [`ROUNDS`] rounds. The join then starts from the nodes beside every cut and those
     /// still to grow. With one thread the bands run one after the other, and
     /// no band is stopped.
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
