@@ -19,7 +19,7 @@
 //! (`reuse_init`, after BK 3.04's `maxflow_reuse_trees_init`).
 
 use std::collections::VecDeque;
-use std::ops::Range;
+use std::ops::{DerefMut, Range};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::capacity::Capacity;
@@ -51,6 +51,20 @@ pub(crate) trait Topology {
     fn head(&self, a: u32) -> u32;
     /// The reverse arc.
     fn sister(&self, a: u32) -> u32;
+    /// Whether node `i` may have arcs leaving the nodes being solved (a
+    /// grid band's first and last layers): only then is [`Topology::leaves`]
+    /// asked, of its arcs.
+    #[inline]
+    fn is_border(&self, _i: u32) -> bool {
+        false
+    }
+    /// Whether arc `a` (of a border node) leaves the nodes being solved: it
+    /// is then skipped, as if closed both ways, and its head and sister are
+    /// never asked.
+    #[inline]
+    fn leaves(&self, _a: u32) -> bool {
+        false
+    }
 }
 
 /// The state of one node, kept together: growth and adoption read all of it.
@@ -138,21 +152,25 @@ impl<C: Capacity> Node<C> {
     };
 }
 
-/// Per-node and per-arc state of the algorithm.
+/// Per-node and per-arc state of the algorithm, over arrays `N` of nodes and
+/// `R` of arc residuals: owned by a graph (`Vec`s, the default), or borrowed
+/// by a band of a grid's solve in parts (disjoint slices of the grid's own
+/// arrays, see [`Core::band`]).
 ///
 /// Aligned to 128 bytes (two cache lines, the unit the L2 prefetcher pairs):
-/// the bands of a solve in parts are `Core`s side by side in one `Vec`, each
-/// solved by its own thread, and their hot fields (the clock, the active
-/// queue, the arrays' headers) written millions of times a second. Unaligned,
-/// the end of one and the start of the next could share a line, which then
-/// bounced between the cores: measured, 1M-node grids (4-, 8-connected, 3-D)
-/// solved 1.2-1.3x slower when one more small allocation came first.
+/// the bands of a solve in parts are `Core`s each solved by its own thread,
+/// and their hot fields (the clock, the active queue, the arrays' headers)
+/// written millions of times a second. When bands were kept side by side in
+/// one `Vec`, unaligned, the end of one and the start of the next could share
+/// a line, which then bounced between the cores: measured, 1M-node grids (4-,
+/// 8-connected, 3-D) solved 1.2-1.3x slower when one more small allocation
+/// came first. Aligned, no two cores share a line wherever they live.
 #[derive(Debug, Clone)]
 #[repr(align(128))]
-pub(crate) struct Core<C: Capacity> {
-    pub(crate) nodes: Vec<Node<C>>,
+pub(crate) struct Core<C: Capacity, N = Vec<Node<C>>, R = Vec<C>> {
+    pub(crate) nodes: N,
     /// Residual capacity per arc.
-    pub(crate) rcap: Vec<C>,
+    pub(crate) rcap: R,
     queue: [(u32, u32); 2],
     orphans: VecDeque<u32>,
     /// The path being augmented, reused: (node, tree arc, its sister) per step.
@@ -170,31 +188,12 @@ pub(crate) struct Core<C: Capacity> {
     pub(crate) solves: u64,
 }
 
+/// A band's borrowed arrays: its nodes and their arcs' residuals.
+pub(crate) type Band<'a, C> = Core<C, &'a mut [Node<C>], &'a mut [C]>;
+
 impl<C: Capacity> Core<C> {
     pub(crate) fn new(nodes: usize, arcs: usize) -> Self {
-        Self {
-            nodes: vec![Node::FREE; nodes],
-            rcap: vec![C::ZERO; arcs],
-            queue: [(NONE, NONE); 2],
-            orphans: VecDeque::new(),
-            path: Vec::new(),
-            marked: Vec::new(),
-            time: 0,
-            current: NONE,
-            #[cfg(test)]
-            test_budget: None,
-            flow: C::ZERO_FLOW,
-            solves: 0,
-        }
-    }
-
-    pub(crate) fn nodes(&self) -> usize {
-        self.nodes.len()
-    }
-
-    /// The signed terminal residual of node `i`.
-    pub(crate) fn tr(&self, i: u32) -> C {
-        self.nodes[i as usize].tr
+        Self::over(vec![Node::FREE; nodes], vec![C::ZERO; arcs], 0, 0)
     }
 
     /// Adds a node (general graphs grow).
@@ -209,6 +208,82 @@ impl<C: Capacity> Core<C> {
             + self.orphans.capacity() * 4
             + self.path.capacity() * std::mem::size_of::<(u32, u32, u32)>()
             + self.marked.capacity() * 4
+    }
+
+    /// [`Core::set_terminals`] over a range of a core's nodes, `nodes` (its
+    /// nodes from `base` on) with their current capacities `current`, so that
+    /// ranges can be set in parallel: each item `(i, source, sink)` is the
+    /// `i`-th node of the range. Returns the flow folded in and the nodes to
+    /// mark (by index in the core, in item order), for [`Core::add_terminal_changes`],
+    /// and the first error, where the range stopped.
+    pub(crate) fn set_terminals_in(
+        nodes: &mut [Node<C>],
+        current: &mut [(C, C)],
+        (base, solved): (u32, bool),
+        items: impl Iterator<Item = (usize, C, C)>,
+    ) -> (C::Flow, Vec<u32>, Result<()>) {
+        let mut flow = C::ZERO_FLOW;
+        let mut marks = Vec::new();
+        let mut done = Ok(());
+        for (i, source, sink) in items {
+            match nodes[i].set_terminals(&mut current[i], (source, sink), &mut flow, solved) {
+                Ok(true) => marks.push(base + i as u32),
+                Ok(false) => {}
+                Err(e) => {
+                    done = Err(e);
+                    break;
+                }
+            }
+        }
+        (flow, marks, done)
+    }
+}
+
+impl<'a, C: Capacity> Band<'a, C> {
+    /// A band of a solve in parts: a core over `nodes` and their arcs'
+    /// residuals `rcap`, slices of a solved (or fresh) core's arrays, with
+    /// that core's clock and solve count. Its nodes' tree arcs must already
+    /// be numbered from the band's first arc ([`Core::shift_parents`]); its
+    /// flow starts at zero.
+    pub(crate) fn band(
+        nodes: &'a mut [Node<C>],
+        rcap: &'a mut [C],
+        time: u16,
+        solves: u64,
+    ) -> Self {
+        Self::over(nodes, rcap, time, solves)
+    }
+}
+
+impl<C: Capacity, N, R> Core<C, N, R>
+where
+    N: DerefMut<Target = [Node<C>]>,
+    R: DerefMut<Target = [C]>,
+{
+    fn over(nodes: N, rcap: R, time: u16, solves: u64) -> Self {
+        Self {
+            nodes,
+            rcap,
+            queue: [(NONE, NONE); 2],
+            orphans: VecDeque::new(),
+            path: Vec::new(),
+            marked: Vec::new(),
+            time,
+            current: NONE,
+            #[cfg(test)]
+            test_budget: None,
+            flow: C::ZERO_FLOW,
+            solves,
+        }
+    }
+
+    pub(crate) fn nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The signed terminal residual of node `i`.
+    pub(crate) fn tr(&self, i: u32) -> C {
+        self.nodes[i as usize].tr
     }
 
     #[inline]
@@ -273,34 +348,6 @@ impl<C: Capacity> Core<C> {
             self.marked.push(i);
         }
         Ok(())
-    }
-
-    /// [`Core::set_terminals`] over a range of a core's nodes, `nodes` (its
-    /// nodes from `base` on) with their current capacities `current`, so that
-    /// ranges can be set in parallel: each item `(i, source, sink)` is the
-    /// `i`-th node of the range. Returns the flow folded in and the nodes to
-    /// mark (by index in the core, in item order), for [`Core::add_terminal_changes`],
-    /// and the first error, where the range stopped.
-    pub(crate) fn set_terminals_in(
-        nodes: &mut [Node<C>],
-        current: &mut [(C, C)],
-        (base, solved): (u32, bool),
-        items: impl Iterator<Item = (usize, C, C)>,
-    ) -> (C::Flow, Vec<u32>, Result<()>) {
-        let mut flow = C::ZERO_FLOW;
-        let mut marks = Vec::new();
-        let mut done = Ok(());
-        for (i, source, sink) in items {
-            match nodes[i].set_terminals(&mut current[i], (source, sink), &mut flow, solved) {
-                Ok(true) => marks.push(base + i as u32),
-                Ok(false) => {}
-                Err(e) => {
-                    done = Err(e);
-                    break;
-                }
-            }
-        }
-        (flow, marks, done)
     }
 
     /// Takes in what [`Core::set_terminals_in`] did to a range of nodes.
@@ -376,33 +423,6 @@ impl<C: Capacity> Core<C> {
 
     // ----- solving in parts (grids) -----
 
-    /// Makes `part` a core of its own for nodes `lo..hi` (and their `k` arcs
-    /// each), as they are now: arc `a` of the part is arc `a + lo * k` here. Its
-    /// flow starts at zero; the part may be solved alone once its arcs leaving
-    /// `lo..hi` are closed ([`Core::close_arc`]). The part's arrays are reused
-    /// (a solve in parts runs every GrabCut iteration: fresh pages would cost
-    /// more than the copy).
-    pub(crate) fn copy_part(&self, lo: usize, hi: usize, k: usize, part: &mut Self) {
-        let shift = (lo * k) as u32;
-        part.nodes.clear();
-        part.nodes.extend(self.nodes[lo..hi].iter().map(|&n| {
-            let mut n = n;
-            if n.parent < ORPHAN {
-                n.parent -= shift; // a node's tree arc is its own: in the part
-            }
-            n
-        }));
-        part.rcap.clear();
-        part.rcap.extend_from_slice(&self.rcap[lo * k..hi * k]);
-        part.queue = [(NONE, NONE); 2];
-        part.current = NONE;
-        part.orphans.clear();
-        part.marked.clear();
-        part.time = self.time;
-        part.flow = C::ZERO_FLOW;
-        part.solves = self.solves;
-    }
-
     /// The arc to node `i`'s parent, if it has a node for a parent.
     pub(crate) fn parent_arc(&self, i: u32) -> Option<u32> {
         let p = self.nodes[i as usize].parent;
@@ -415,69 +435,35 @@ impl<C: Capacity> Core<C> {
     }
 
     /// Queues a node whose flag is already set for repair (a mark handed over
-    /// from the whole graph to a part).
+    /// from the whole graph to a band).
     pub(crate) fn keep_mark(&mut self, i: u32) {
         self.nodes[i as usize].flags |= MARKED;
         self.marked.push(i);
     }
 
-    /// Sets an arc's residual to zero (in a part: an arc to a node it does not own).
-    pub(crate) fn close_arc(&mut self, a: u32) {
-        self.rcap[a as usize] = C::ZERO;
-    }
-
-    /// Leaves node `i` of a part out: no terminal residual, no arc, in no tree.
-    pub(crate) fn close_node(&mut self, i: u32, k: usize) {
-        self.nodes[i as usize] = Node::FREE;
-        let a = i as usize * k;
-        self.rcap[a..a + k].fill(C::ZERO);
-    }
-
-    /// Takes back nodes `from..to` from a solved `part` made at `lo`, their trees
-    /// and their arcs' residuals except `kept` ones (the arcs the part had
-    /// closed: no flow went through them, so the whole graph's residual stands);
-    /// adds the part's flow.
+    /// Takes in a solved band's flow and clock.
     ///
     /// # Errors
     /// [`Error::Overflow`] if the total flow does not fit.
-    pub(crate) fn absorb(
-        &mut self,
-        part: &Self,
-        lo: usize,
-        (from, to): (usize, usize),
-        k: usize,
-        kept: impl Iterator<Item = u32>,
-    ) -> Result<()> {
-        let shift = (lo * k) as u32;
-        for i in from..to {
-            let mut n = part.nodes[i - lo];
-            if n.parent < ORPHAN {
-                n.parent += shift; // a real arc: renumbered
-            }
-            n.next = NONE;
-            self.nodes[i] = n;
-        }
-        let saved: Vec<(u32, C)> = kept.map(|a| (a, self.rcap[a as usize])).collect();
-        self.rcap[from * k..to * k].copy_from_slice(&part.rcap[(from - lo) * k..(to - lo) * k]);
-        for (a, r) in saved {
-            self.rcap[a as usize] = r;
-        }
-        self.time = self.time.max(part.time);
-        self.flow = C::flow_sum(self.flow, part.flow).ok_or(Error::Overflow {
-            what: "the flow",
-            ty: std::any::type_name::<C>(),
-        })?;
+    pub(crate) fn take_band(&mut self, flow: C::Flow, time: u16) -> Result<()> {
+        self.time = self.time.max(time);
+        self.flow = C::flow_sum(self.flow, flow).ok_or(flow_overflow::<C>())?;
         Ok(())
     }
 
-    /// After the parts are absorbed: the state is a valid flow with valid trees,
+    /// The clock.
+    pub(crate) fn time(&self) -> u16 {
+        self.time
+    }
+
+    /// After the bands are solved: the state is a valid flow with valid trees,
     /// and the next (reusing) solve continues from it once the nodes next to the
-    /// parts' borders are active ([`Core::activate`]).
+    /// bands' borders are active ([`Core::activate`]).
     pub(crate) fn set_solved(&mut self) {
         self.solves = self.solves.max(1);
     }
 
-    /// Empties the active queue (after parts are absorbed, its links are stale).
+    /// Empties the active queue (after bands are solved, in their arrays).
     pub(crate) fn reset_queue(&mut self) {
         self.queue = [(NONE, NONE); 2];
     }
@@ -557,7 +543,11 @@ impl<C: Capacity> Core<C> {
             if self.nodes[i as usize].tr <= C::ZERO {
                 continue;
             }
+            let border = topo.is_border(i);
             for a in topo.arcs(i) {
+                if border && topo.leaves(a) {
+                    continue;
+                }
                 let r = self.rcap[a as usize];
                 if r <= C::ZERO {
                     continue;
@@ -641,7 +631,11 @@ impl<C: Capacity> Core<C> {
             let to_sink = tr < C::ZERO;
             if self.nodes[iu].parent == NONE || self.is_sink(i) != to_sink {
                 self.set_sink(i, to_sink);
+                let border = topo.is_border(i);
                 for a in topo.arcs(i) {
+                    if border && topo.leaves(a) {
+                        continue;
+                    }
                     let j = topo.head(a);
                     let ju = j as usize;
                     if self.nodes[ju].flags & MARKED != 0 {
@@ -771,7 +765,11 @@ impl<C: Capacity> Core<C> {
         let iu = i as usize;
         let sink = self.is_sink(i);
         let (ts_i, dist_i) = (self.nodes[iu].ts, self.nodes[iu].dist);
+        let border = topo.is_border(i);
         for a in topo.arcs(i) {
+            if border && topo.leaves(a) {
+                continue;
+            }
             let s = topo.sister(a);
             // Residual in the direction of growth: out of i for S, into i for T.
             let open = if sink {
@@ -908,7 +906,11 @@ impl<C: Capacity> Core<C> {
         let time = self.time;
         let mut best = NONE;
         let mut best_d = u32::MAX;
+        let border = topo.is_border(i);
         for a0 in topo.arcs(i) {
+            if border && topo.leaves(a0) {
+                continue;
+            }
             // The residual from the candidate parent j towards i (S) or from i to j (T).
             let open = if sink {
                 self.rcap[a0 as usize]
@@ -966,7 +968,11 @@ impl<C: Capacity> Core<C> {
             return;
         }
         self.nodes[iu].parent = NONE;
+        let border = topo.is_border(i);
         for a0 in topo.arcs(i) {
+            if border && topo.leaves(a0) {
+                continue;
+            }
             let j = topo.head(a0);
             let ju = j as usize;
             let pj = self.nodes[ju].parent;
@@ -984,6 +990,17 @@ impl<C: Capacity> Core<C> {
             if pj != TERMINAL && pj != ORPHAN && topo.head(pj) == i {
                 self.set_orphan_rear(j);
             }
+        }
+    }
+}
+
+/// Renumbers the tree arcs of `nodes` by `by` arcs (`-lo * k` into a band
+/// starting at node `lo`, `+lo * k` back): a node's tree arc is its own, so in
+/// a band it is the band's.
+pub(crate) fn shift_parents<C: Capacity>(nodes: &mut [Node<C>], by: i64) {
+    if by != 0 {
+        for n in nodes.iter_mut().filter(|n| n.parent < ORPHAN) {
+            n.parent = (i64::from(n.parent) + by) as u32;
         }
     }
 }

@@ -25,7 +25,7 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 use super::capacity::Capacity;
-use super::core::{Core, MAX_INDEX, Topology};
+use super::core::{Band, Core, MAX_INDEX, Topology, shift_parents};
 use super::{MaxFlow, NodeId, Segment, check_edge_pair, split_residual};
 use crate::error::{Error, Result};
 
@@ -101,6 +101,55 @@ impl<const K: usize> Topology for GridTopology<K> {
     }
 }
 
+impl<const K: usize> GridTopology<K> {
+    /// The topology of a band of `nodes` nodes, `layer` a layer, numbered
+    /// from its first node.
+    fn band(&self, nodes: u32, layer: u32) -> BandTopology<K> {
+        BandTopology {
+            offset: self.offset,
+            nodes,
+            layer,
+        }
+    }
+}
+
+/// A band of a grid's layers, solved on its own, numbered from its first
+/// node: the arcs of its first and last layers that leave it are skipped
+/// (closed both ways), so it never reads or writes past its own arrays.
+#[derive(Debug, Clone)]
+struct BandTopology<const K: usize> {
+    offset: [i64; K],
+    nodes: u32,
+    layer: u32,
+}
+
+impl<const K: usize> Topology for BandTopology<K> {
+    #[inline]
+    fn arcs(&self, i: u32) -> Range<u32> {
+        let k = K as u32;
+        i * k..i * k + k
+    }
+    #[inline]
+    fn head(&self, a: u32) -> u32 {
+        let k = K as u32;
+        ((a / k) as i64 + self.offset[(a % k) as usize]) as u32
+    }
+    #[inline]
+    fn sister(&self, a: u32) -> u32 {
+        let k = K as u32;
+        self.head(a) * k + ((a % k) ^ 1)
+    }
+    #[inline]
+    fn is_border(&self, i: u32) -> bool {
+        i < self.layer || i >= self.nodes - self.layer
+    }
+    #[inline]
+    fn leaves(&self, a: u32) -> bool {
+        // Below the band, the head wraps to a huge u32.
+        self.head(a) >= self.nodes
+    }
+}
+
 #[derive(Debug, Clone)]
 enum Topo {
     Four(GridTopology<4>),
@@ -151,8 +200,6 @@ pub struct GridGraph<C: Capacity> {
     original: Vec<C>,
     /// Original terminal capacities of every node (padded layout).
     terminals: Vec<(C, C)>,
-    /// The bands of a solve in parts, kept for the next solve's copies.
-    parts: Vec<Core<C>>,
     /// Whether a band still running when the other is done is stopped and
     /// split again ([`GridGraph::set_adaptive_split`]).
     adaptive: bool,
@@ -233,7 +280,6 @@ impl<C: Capacity> GridGraph<C> {
             padded: [pw as u32, ph as u32, pd as u32],
             original: vec![C::ZERO; arcs],
             terminals: vec![(C::ZERO, C::ZERO); n],
-            parts: Vec::new(),
             adaptive: false,
             #[cfg(test)]
             band_budget: None,
@@ -591,7 +637,6 @@ impl<C: Capacity> GridGraph<C> {
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
         self.core.heap_bytes()
-            + self.parts.iter().map(Core::heap_bytes).sum::<usize>()
             + self.original.capacity() * std::mem::size_of::<C>()
             + self.terminals.capacity() * 2 * std::mem::size_of::<C>()
     }
@@ -672,8 +717,13 @@ impl<C: Capacity> GridGraph<C> {
     /// reused solve). When reusing, each band gets the marked nodes it owns,
     /// and its nodes whose tree arc crosses a cut (now closed) are marked too,
     /// so the band repairs them. The result is an exact maximum flow; only the
-    /// work is split. Memory: the bands hold a copy of the nodes and arcs,
-    /// kept for the next solve (counted by [`GridGraph::heap_bytes`]).
+    /// work is split. The bands work in place: each is a core over its own
+    /// slices of the grid's arrays (its nodes' tree arcs renumbered from its
+    /// first arc while it runs), and the arcs leaving it are skipped
+    /// ([`BandTopology`]), so a solve in parts takes no memory beyond the
+    /// grid's own and copies nothing. (Copying each band out and back, as
+    /// before, cost 1.2x the peak memory of a 2100x2100 GrabCut box, and the
+    /// 100^3 volume's solve took 1.4-1.5x as long, best of 3 in two runs.)
     ///
     /// Rounds ([`GridGraph::set_adaptive_split`]): the first band to finish
     /// stops the other if it is still running (a photo's hard part is seldom
@@ -694,7 +744,6 @@ impl<C: Capacity> GridGraph<C> {
             self.core.clear_marks();
             Vec::new()
         };
-        self.parts.resize_with(PARTS, || Core::new(0, 0));
         // The layers where bands were cut, the layers being split, and the
         // nodes there still to grow (from a band stopped in the last round).
         let mut cuts = Vec::new();
@@ -708,33 +757,70 @@ impl<C: Capacity> GridGraph<C> {
             let (l0, l1) = region;
             let mid = (l0 + l1) / 2;
             cuts.push(mid);
-            // Per band: the nodes it owns, `from..to`, and the nodes it copies,
-            // `lo..hi`: one more layer on each side inside the grid, closed, so
-            // that every arc of an owned node points inside the copy.
+            // Per band, the nodes it owns, `from..to`.
             let halves = [(l0, mid), (mid, l1)];
-            let bands = halves.map(|(a, b)| {
-                let (from, to) = (a * layer, b * layer);
-                let lo = if a > 0 { from - layer } else { from };
-                let hi = if b < layers { to + layer } else { to };
-                (lo, hi, from, to)
+            let bands = halves.map(|(a, b)| (a * layer, b * layer));
+            // Per band, its share of the marked nodes, its nodes whose tree
+            // arc leaves it (skipped now: marked for repair), and its share of
+            // the nodes still to grow.
+            let shares = bands.map(|(from, to)| {
+                let own = |i: &u32| (from..to).contains(&(*i as usize));
+                let mut crossing = Vec::new();
+                if reuse {
+                    let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
+                    for i in border_nodes(from, to, layer) {
+                        let crosses = self
+                            .core
+                            .parent_arc(i as u32)
+                            .is_some_and(|a| outside(with_topo!(self, t => t.head(a))));
+                        if crosses {
+                            crossing.push(i as u32);
+                        }
+                    }
+                }
+                let share = |list: &[u32]| list.iter().copied().filter(own).collect();
+                let (marked, pending): (Vec<u32>, Vec<u32>) = (share(&marked), share(&pending));
+                (marked, crossing, pending)
             });
             let running = [AtomicU8::new(WAITING), AtomicU8::new(WAITING)];
             let stop = [AtomicBool::new(false), AtomicBool::new(false)];
-            let (core, topo, adaptive) = (&self.core, &self.topo, self.adaptive);
-            let (marked_in, pending_in) = (&marked, &pending);
+            let (topo, adaptive, time, solves) = (
+                &self.topo,
+                self.adaptive,
+                self.core.time(),
+                self.core.solves,
+            );
             #[cfg(test)]
             let band_budget = self.band_budget;
-            let mut work: Vec<_> = self.parts.iter_mut().zip(&bands).enumerate().collect();
-            let finished = crate::parallel::map_each_mut(&mut work, |(j, (part, band))| {
-                let (j, part) = (*j, &mut **part);
+            // The bands' disjoint parts of the arrays.
+            let (n0, n1) = self.core.nodes[l0 * layer..l1 * layer].split_at_mut((mid - l0) * layer);
+            let (r0, r1) =
+                self.core.rcap[l0 * layer * k..l1 * layer * k].split_at_mut((mid - l0) * layer * k);
+            let mut work = [(0, n0, r0), (1, n1, r1)];
+            let finished = crate::parallel::map_each_mut(&mut work, |(j, nodes, rcap)| {
+                let j = *j;
+                let (from, to) = bands[j];
                 running[j].store(RUNNING, Ordering::Relaxed);
-                let shares = (&marked_in[..], &pending_in[..]);
-                prepare_band((core, topo), part, **band, (layer, k), reuse, shares);
+                let shift = (from * k) as i64;
+                shift_parents(nodes, -shift);
+                let mut band = Band::band(nodes, rcap, time, solves);
+                let (marked, crossing, pending) = &shares[j];
+                let local = |i: u32| i - from as u32;
+                for &i in marked {
+                    band.keep_mark(local(i));
+                }
+                for &i in crossing {
+                    band.mark(local(i));
+                }
+                for &i in pending {
+                    band.activate(local(i));
+                }
                 #[cfg(test)]
                 {
-                    part.test_budget = band_budget.filter(|_| j == 1);
+                    band.test_budget = band_budget.filter(|_| j == 1);
                 }
-                let done = with_topo_ref!(topo, t => part.solve_until(t, reuse, Some(&stop[j])));
+                let n = (to - from) as u32;
+                let done = with_topo_ref!(topo, t => band.solve_until(&t.band(n, layer as u32), reuse, Some(&stop[j])));
                 // With the adaptive split, the first band to finish stops the
                 // other, if it is running: its unfinished layers are split
                 // again, so both cores keep working.
@@ -745,20 +831,27 @@ impl<C: Capacity> GridGraph<C> {
                 {
                     stop[1 - j].store(true, Ordering::Relaxed);
                 }
-                done
+                let active = match done {
+                    Ok(false) => band.take_active(),
+                    _ => Vec::new(),
+                };
+                let (flow, time) = (band.flow, band.time());
+                drop(band);
+                shift_parents(nodes, shift);
+                let active: Vec<u32> = active.into_iter().map(|i| i + from as u32).collect();
+                done.map(|done| (done, flow, time, active))
             });
             // Only one band can stop (the other finished), but whichever do
             // leave their nodes still to grow in `pending`.
             let mut stopped = Vec::new();
             pending.clear();
-            for (j, (done, &(lo, _, from, to))) in finished.into_iter().zip(&bands).enumerate() {
-                if !done? {
+            for (j, result) in finished.into_iter().enumerate() {
+                let (done, flow, time, active) = result?;
+                if !done {
                     stopped.push(j);
-                    let active = self.parts[j].take_active();
-                    pending.extend(active.into_iter().map(|i| i + lo as u32));
+                    pending.extend(active);
                 }
-                let kept = leaving_arcs(&self.topo, (from, to), layer, k);
-                self.core.absorb(&self.parts[j], lo, (from, to), k, kept)?;
+                self.core.take_band(flow, time)?;
             }
             self.core.set_solved();
             marked.clear();
@@ -786,71 +879,10 @@ impl<C: Capacity> GridGraph<C> {
     }
 }
 
-/// A band of a round: the nodes it copies, `lo..hi`, and the nodes it owns,
-/// `from..to`.
-type Band = (usize, usize, usize, usize);
-
-/// Makes `part` band `(lo, hi, from, to)` of `core` for a round: a copy of its
-/// nodes and arcs, with the extra layers and the arcs leaving the band closed;
-/// its share of the `marked` nodes; when reusing, its nodes whose tree arc
-/// crosses a cut (closed now) marked for repair; its share of the `pending`
-/// nodes (still to grow) active.
-fn prepare_band<C: Capacity>(
-    (core, topo): (&Core<C>, &Topo),
-    part: &mut Core<C>,
-    (lo, hi, from, to): Band,
-    (layer, k): (usize, usize),
-    reuse: bool,
-    (marked, pending): (&[u32], &[u32]),
-) {
-    core.copy_part(lo, hi, k, part);
-    let local = |i: usize| (i - lo) as u32;
-    for i in (lo..from).chain(to..hi) {
-        part.close_node(local(i), k);
-    }
-    let own = |i: &&u32| (from..to).contains(&(**i as usize));
-    for &i in marked.iter().filter(own) {
-        part.keep_mark(local(i as usize));
-    }
-    for a in leaving_arcs(topo, (from, to), layer, k) {
-        part.close_arc(a - (lo * k) as u32);
-    }
-    if reuse {
-        let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
-        for i in border_nodes(from, to, layer) {
-            let crosses = core
-                .parent_arc(i as u32)
-                .is_some_and(|a| outside(with_topo_ref!(topo, t => t.head(a))));
-            if crosses {
-                part.mark(local(i));
-            }
-        }
-    }
-    for &i in pending.iter().filter(own) {
-        part.activate(local(i as usize));
-    }
-}
-
 /// The first and last layer of the band `from..to` (`layer` nodes each): the
 /// nodes with arcs leaving the band.
 fn border_nodes(from: usize, to: usize, layer: usize) -> impl Iterator<Item = usize> {
     (from..(from + layer).min(to)).chain(to.saturating_sub(layer).max(from)..to)
-}
-
-/// The arcs from the band `from..to` to nodes outside it (`k` arcs per node):
-/// the arcs a band closes, and whose residuals the whole graph keeps.
-fn leaving_arcs(
-    topo: &Topo,
-    (from, to): (usize, usize),
-    layer: usize,
-    k: usize,
-) -> impl Iterator<Item = u32> + '_ {
-    border_nodes(from, to, layer)
-        .flat_map(move |i| (i * k) as u32..((i + 1) * k) as u32)
-        .filter(move |&a| {
-            let h = with_topo_ref!(topo, t => t.head(a)) as usize;
-            h < from || h >= to
-        })
 }
 
 impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
