@@ -41,6 +41,10 @@ const TIME_LIMIT: u16 = if cfg!(test) { 300 } else { u16::MAX - 1 };
 
 const IS_SINK: u8 = 1;
 const MARKED: u8 = 2;
+/// A marked node that must be grown again in the repair: an arc of it changed
+/// (or, in a band, its tree arc left it). A node marked for its terminal alone
+/// needs growing only if it changed trees (see [`Core::reuse_init`]).
+const GROW: u8 = 4;
 
 /// How a graph stores its arcs. Both backends keep a node's outgoing arcs
 /// contiguous, so iteration is a range.
@@ -313,9 +317,9 @@ where
         }
         let f = &mut self.nodes[i as usize].flags;
         if *f & MARKED == 0 {
-            *f |= MARKED;
             self.marked.push(i);
         }
+        *f |= MARKED | GROW;
     }
 
     /// Sets node `i`'s terminal capacities to `source` and `sink` (checked),
@@ -583,7 +587,7 @@ where
     /// Forgets the marks: the next solve grows its trees anew anyway.
     pub(crate) fn clear_marks(&mut self) {
         for &i in &self.marked {
-            self.nodes[i as usize].flags &= !MARKED;
+            self.nodes[i as usize].flags &= !(MARKED | GROW);
         }
         self.marked.clear();
     }
@@ -617,11 +621,12 @@ where
         let marked = std::mem::take(&mut self.marked);
         for &i in &marked {
             // Unmark as we go: a neighbour still marked is handled in its own turn.
-            self.nodes[i as usize].flags &= !MARKED;
             let iu = i as usize;
-            self.set_active(i);
+            let grow = self.nodes[iu].flags & GROW != 0;
+            self.nodes[iu].flags &= !(MARKED | GROW);
             let tr = self.nodes[iu].tr;
             if tr == C::ZERO {
+                self.set_active(i);
                 if self.nodes[iu].parent != NONE {
                     self.nodes[iu].parent = ORPHAN;
                     self.orphans.push_back(i);
@@ -630,6 +635,7 @@ where
             }
             let to_sink = tr < C::ZERO;
             if self.nodes[iu].parent == NONE || self.is_sink(i) != to_sink {
+                self.set_active(i);
                 self.set_sink(i, to_sink);
                 let border = topo.is_border(i);
                 for a in topo.arcs(i) {
@@ -639,6 +645,9 @@ where
                     let j = topo.head(a);
                     let ju = j as usize;
                     if self.nodes[ju].flags & MARKED != 0 {
+                        // Repaired in its own turn; beside a node that
+                        // changed trees, it is grown then.
+                        self.nodes[ju].flags |= GROW;
                         continue;
                     }
                     let pj = self.nodes[ju].parent;
@@ -656,7 +665,13 @@ where
                         self.set_active(j);
                     }
                 }
+            } else if grow {
+                self.set_active(i);
             }
+            // Otherwise the node only became a root of the tree it was in
+            // (BK 3.04 grows it anyway): the last solve ended with every arc
+            // between the trees saturated, and a terminal change opens none,
+            // so growing it would find no path.
             self.nodes[iu].parent = TERMINAL;
             self.nodes[iu].ts = self.time;
             self.nodes[iu].dist = 1;
