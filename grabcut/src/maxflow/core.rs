@@ -39,6 +39,14 @@ pub(crate) const MAX_INDEX: u64 = (u32::MAX - 3) as u64;
 /// the reset thousands of times.
 const TIME_LIMIT: u16 = if cfg!(test) { 300 } else { u16::MAX - 1 };
 
+/// Augmenting-path steps per node after which a solve rebuilds its trees
+/// ([`Core::reroot`]). Measured (wall time of the solve, a noisy 2-core VM):
+/// with 4 the 34 GrabCut photos took 1.06x the time of 8, with 16 0.99x, with
+/// 32 0.99-1.0x of 16; without rebuilding, the 1 MP astronaut GrabCut graph
+/// took 2.06-2.45 s, with 16 1.56-1.64 s.
+/// In this crate's tests, 1, so that their solves rebuild trees often.
+const REROOT_STEPS: u64 = if cfg!(test) { 1 } else { 16 };
+
 const IS_SINK: u8 = 1;
 const MARKED: u8 = 2;
 /// A marked node that must be grown again in the repair: an arc of it changed
@@ -188,6 +196,8 @@ pub(crate) struct Core<C: Capacity, N = Vec<Node<C>>, R = Vec<C>> {
     /// Tests: a solve stops after this many growth steps, as if told to.
     #[cfg(test)]
     pub(crate) test_budget: Option<u64>,
+    /// How many times the trees were rebuilt ([`Core::reroot`]).
+    pub(crate) reroots: u64,
     pub(crate) flow: C::Flow,
     pub(crate) solves: u64,
 }
@@ -276,6 +286,7 @@ where
             current: NONE,
             #[cfg(test)]
             test_budget: None,
+            reroots: 0,
             flow: C::ZERO_FLOW,
             solves,
         }
@@ -445,11 +456,12 @@ where
         self.marked.push(i);
     }
 
-    /// Takes in a solved band's flow and clock.
+    /// Takes in a solved band's flow, clock and count of tree rebuilds.
     ///
     /// # Errors
     /// [`Error::Overflow`] if the total flow does not fit.
-    pub(crate) fn take_band(&mut self, flow: C::Flow, time: u16) -> Result<()> {
+    pub(crate) fn take_band(&mut self, (flow, time, reroots): (C::Flow, u16, u64)) -> Result<()> {
+        self.reroots += reroots;
         self.time = self.time.max(time);
         self.flow = C::flow_sum(self.flow, flow).ok_or(flow_overflow::<C>())?;
         Ok(())
@@ -707,6 +719,8 @@ where
             self.fresh_init();
         }
         self.current = NONE;
+        // Augmenting-path steps since the trees were last rebuilt.
+        let (mut work, work_limit) = (0u64, REROOT_STEPS * self.nodes() as u64);
         #[cfg(test)]
         let mut steps = 0u64;
         loop {
@@ -742,6 +756,11 @@ where
                 self.current = i;
                 self.augment(topo, middle)?;
                 self.adopt_all(topo);
+                work += self.path.len() as u64;
+                if work > work_limit {
+                    work = 0;
+                    self.reroot(topo);
+                }
             } else {
                 self.current = NONE;
             }
@@ -749,6 +768,69 @@ where
         self.current = NONE;
         self.solves += 1;
         Ok(true)
+    }
+
+    /// Rebuilds both trees as breadth-first forests from their roots, so that
+    /// every tree path is a shortest one, with exact distances stamped.
+    ///
+    /// BK's trees only ever grow, and adoption re-hangs an orphan wherever a
+    /// valid parent is nearest: over many augmentations the paths from the
+    /// trees' meeting places back to the terminals lengthen. Where the work of
+    /// a solve piles up (the join of a solve in parts, a hard corner of a
+    /// photo) they reach hundreds of steps, and every augmentation walks them
+    /// twice. [`Core::solve_until`] calls this once the augmenting paths have
+    /// taken [`REROOT_STEPS`] steps per node since the last time, in the
+    /// spirit of push-relabel's global relabelling (Cherkassky & Goldberg, "On
+    /// implementing push-relabel method for the maximum flow problem",
+    /// Algorithmica 1997). Every tree node keeps its tree: it can reach its
+    /// roots through open arcs within it (its tree path), so the search from
+    /// the roots finds it, and its new parent arc is open too. Stamps grow from
+    /// child to parent, distances fall: the order growth's re-parenting relies
+    /// on ([`Core::tick`]).
+    fn reroot<T: Topology>(&mut self, topo: &T) {
+        self.reroots += 1;
+        self.tick();
+        let time = self.time;
+        let mut queue: Vec<u32> = Vec::new();
+        for i in 0..self.nodes() as u32 {
+            let n = &mut self.nodes[i as usize];
+            if n.parent == TERMINAL {
+                n.ts = time;
+                n.dist = 1;
+                queue.push(i);
+            }
+        }
+        let mut head = 0;
+        while let Some(&i) = queue.get(head) {
+            head += 1;
+            let sink = self.is_sink(i);
+            let d = self.nodes[i as usize].dist.saturating_add(1);
+            let border = topo.is_border(i);
+            for a in topo.arcs(i) {
+                if border && topo.leaves(a) {
+                    continue;
+                }
+                // Residual in the direction of growth, as in `grow`.
+                let s = topo.sister(a);
+                let open = if sink {
+                    self.rcap[s as usize]
+                } else {
+                    self.rcap[a as usize]
+                };
+                if open <= C::ZERO {
+                    continue;
+                }
+                let j = topo.head(a);
+                let nj = &mut self.nodes[j as usize];
+                if nj.parent == NONE || nj.ts == time || (nj.flags & IS_SINK != 0) != sink {
+                    continue;
+                }
+                nj.parent = s;
+                nj.ts = time;
+                nj.dist = d;
+                queue.push(j);
+            }
+        }
     }
 
     /// The nodes a stopped solve had still to grow (the active queue and the

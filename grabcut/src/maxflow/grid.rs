@@ -835,23 +835,23 @@ impl<C: Capacity> GridGraph<C> {
                     Ok(false) => band.take_active(),
                     _ => Vec::new(),
                 };
-                let (flow, time) = (band.flow, band.time());
+                let taken = (band.flow, band.time(), band.reroots);
                 drop(band);
                 shift_parents(nodes, shift);
                 let active: Vec<u32> = active.into_iter().map(|i| i + from as u32).collect();
-                done.map(|done| (done, flow, time, active))
+                done.map(|done| (done, taken, active))
             });
             // Only one band can stop (the other finished), but whichever do
             // leave their nodes still to grow in `pending`.
             let mut stopped = Vec::new();
             pending.clear();
             for (j, result) in finished.into_iter().enumerate() {
-                let (done, flow, time, active) = result?;
+                let (done, taken, active) = result?;
                 if !done {
                     stopped.push(j);
                     pending.extend(active);
                 }
-                self.core.take_band(flow, time)?;
+                self.core.take_band(taken)?;
             }
             self.core.set_solved();
             marked.clear();
@@ -998,6 +998,8 @@ mod tests {
                 assert_eq!(cut_capacity(&g), f, "{conn:?} {w}x{h}, solve {round}");
             }
             assert!(n < PARTS_MIN_NODES || g.split_layers().is_some());
+            // The trees were rebuilt along the way (often, in tests).
+            assert!(g.core.reroots > 0, "{conn:?} {w}x{h}");
         }
     }
 
@@ -1057,6 +1059,8 @@ mod tests {
                         split.rounds
                     );
                 }
+                // Trees were rebuilt (often, in tests), in the bands or the join.
+                assert!(split.core.reroots > 0, "{conn:?} budget {budget}");
             }
         }
     }
