@@ -43,7 +43,7 @@ use crate::error::{Error, Result};
 use crate::feature::{Feature, has_depth};
 use crate::gmm::{Gmm, Stats};
 use crate::kmeans::{KMeansParams, kmeans_copies};
-use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow, Segment};
+use crate::maxflow::{GridConnectivity, GridGraph, MaxFlow};
 use crate::palette::Palette;
 use crate::parallel::{for_chunks_mut, map_blocks, map_chunks};
 use crate::score::Scorer;
@@ -609,11 +609,45 @@ where
     out
 }
 
-/// Values in the graph's node order (down the columns of a box `bw` wide and
-/// `bh` high) back in the box's row order: the graph's `bh`-long rows, as a
-/// `bh` x `bw` block, transposed.
-fn untransposed<T: Copy + Default + Send + Sync>(v: &[T], bw: usize, bh: usize) -> Vec<T> {
-    transposed_with(bh, bw, |r, c| v[r * bh + c])
+/// Sets the free labels of box `b` from the cut of its `graph` (the box
+/// transposed, see [`State::build_graph`]): `rows` are the image rows of the
+/// box, `width` pixels each. Returns whether any label changed and how many
+/// labels of the box are foreground. Blocks of rows in parallel; a block's
+/// rows read the same cache lines of the graph (its nodes run down the box's
+/// columns).
+fn labels_from_cut(
+    rows: &mut [Label],
+    width: usize,
+    b: Rect,
+    graph: &GridGraph<i32>,
+) -> (bool, usize) {
+    let (x0, bw) = (b.x as usize, b.width as usize);
+    let mut blocks: Vec<(usize, &mut [Label])> = rows
+        .chunks_mut(ROW_BLOCK * width)
+        .enumerate()
+        .map(|(i, block)| (i * ROW_BLOCK, block))
+        .collect();
+    let parts = crate::parallel::map_each_mut(&mut blocks, |(r0, block)| {
+        let (mut changed, mut fg) = (false, 0);
+        for (r, row) in (*r0..).zip(block.chunks_mut(width)) {
+            for (c, l) in row[x0..x0 + bw].iter_mut().enumerate() {
+                if l.is_free() {
+                    let new = if graph.in_sink_2d(r as u32, c as u32) {
+                        Label::ProbablyBackground
+                    } else {
+                        Label::ProbablyForeground
+                    };
+                    changed |= *l != new;
+                    *l = new;
+                }
+                fg += usize::from(l.is_foreground());
+            }
+        }
+        (changed, fg)
+    });
+    parts
+        .into_iter()
+        .fold((false, 0), |(c, f), (ci, fi)| (c || ci, f + fi))
 }
 
 /// The index, in an image `width` wide, of pixel `q` of box `b` (counted
@@ -1057,6 +1091,15 @@ impl State {
         // from the box (which never changes): both set beside the first cut.
         let (mut boundary, mut boundary_const) = (0.0, 0.0);
         let mut last: Option<(f64, Gmm, Gmm)> = None;
+        // Foreground labels outside the box (hard: they never change).
+        let fg_outside = {
+            let box_rows = &self.labels[row_of(0)..row_of(bh - 1) + bw];
+            let in_box = box_rows
+                .chunks(width)
+                .map(|row| row[..bw].iter().filter(|l| l.is_foreground()).count())
+                .sum::<usize>();
+            self.labels.iter().filter(|l| l.is_foreground()).count() - in_box
+        };
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for every
             //    palette entry under the current models; the box's pixels and
@@ -1148,32 +1191,22 @@ impl State {
                 return Ok(());
             }
             solved?;
-            let before = self.labels.clone();
-            // The graph's nodes run down the box's columns.
-            let sink: Vec<bool> = graph.segments().map(|s| s == Segment::Sink).collect();
-            let sink = untransposed(&sink, bw, bh);
-            for ((_, i), sink) in rows().zip(sink.chunks(bw)) {
-                for (l, &sink) in self.labels[i].iter_mut().zip(sink) {
-                    if l.is_free() {
-                        *l = if sink {
-                            Label::ProbablyBackground
-                        } else {
-                            Label::ProbablyForeground
-                        };
-                    }
-                }
-            }
+            // Only the box's rows change.
+            let box_rows = bbox.y as usize * width..(bbox.y + bbox.height) as usize * width;
+            let before = self.labels[box_rows.clone()].to_vec();
+            let (mut changed, fg_in_box) =
+                labels_from_cut(&mut self.labels[box_rows.clone()], width, bbox, graph);
             let boundary_before = boundary;
             boundary = boundary_const + self.boundary_in_box(p, bbox);
             let mut e = outside + unary_box(&self.labels) + boundary;
             if e > e_before {
                 // The integer cut missed the exact optimum: keep the old labels.
-                self.labels.copy_from_slice(&before);
-                (e, boundary) = (e_before, boundary_before);
+                self.labels[box_rows].copy_from_slice(&before);
+                (e, boundary, changed) = (e_before, boundary_before, false);
             }
             self.energies.push(e);
-            let n_fg = self.labels.iter().filter(|l| l.is_foreground()).count();
-            let unchanged = self.labels == before;
+            let n_fg = fg_outside + fg_in_box;
+            let unchanged = !changed;
             let stalled = last
                 .as_ref()
                 .is_some_and(|(e_last, _, _)| e_last - e <= p.tolerance * e_last.abs());

@@ -557,6 +557,14 @@ impl<C: Capacity> GridGraph<C> {
         first_error
     }
 
+    /// Whether node `(x, y)` of a 2-D grid (in range: unchecked beyond the
+    /// slice bounds) ended on the sink side, without the coordinate checks of
+    /// [`MaxFlow::segment`].
+    #[inline]
+    pub(crate) fn in_sink_2d(&self, x: u32, y: u32) -> bool {
+        self.core.in_sink(self.padded_index(x, y, 0))
+    }
+
     /// The side of every node, in node order.
     pub fn segments(&self) -> impl Iterator<Item = Segment> + '_ {
         self.padded_indices().map(|p| {
