@@ -40,10 +40,11 @@ pub(crate) const MAX_INDEX: u64 = (u32::MAX - 3) as u64;
 const TIME_LIMIT: u16 = if cfg!(test) { 300 } else { u16::MAX - 1 };
 
 /// Augmenting-path steps per node after which a solve rebuilds its trees
-/// ([`Core::reroot`]). Measured (wall time of the solve, a noisy 2-core VM):
-/// with 4 the 34 GrabCut photos took 1.06x the time of 8, with 16 0.99x, with
-/// 32 0.99-1.0x of 16; without rebuilding, the 1 MP astronaut GrabCut graph
-/// took 2.06-2.45 s, with 16 1.56-1.64 s.
+/// ([`Core::reroot`]). Measured on a noisy 2-core VM, `grasp segment` over the
+/// 34 GrabCut photos (sum of best-of-2 times): with 8, 0.96x the time without
+/// rebuilding; with 4, 1.06x the time with 8; with 16, 0.99x; with 32, 0.99x
+/// the time with 16. The 1 MP astronaut GrabCut graph's solve: 2.06-2.45 s
+/// without, 1.56-1.64 s with 16.
 /// In this crate's tests, 1, so that their solves rebuild trees often.
 const REROOT_STEPS: u64 = if cfg!(test) { 1 } else { 16 };
 
