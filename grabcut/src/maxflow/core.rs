@@ -811,14 +811,8 @@ where
                 if border && topo.leaves(a) {
                     continue;
                 }
-                // Residual in the direction of growth, as in `grow`.
                 let s = topo.sister(a);
-                let open = if sink {
-                    self.rcap[s as usize]
-                } else {
-                    self.rcap[a as usize]
-                };
-                if open <= C::ZERO {
+                if !self.open_for_growth(a, s, sink) {
                     continue;
                 }
                 let j = topo.head(a);
@@ -856,6 +850,19 @@ where
         active
     }
 
+    /// Whether arc `a` (sister `s`) of a node of the sink tree (`sink`) or the
+    /// source tree has residual in the direction of growth: out of the node
+    /// for S, into it for T.
+    #[inline]
+    fn open_for_growth(&self, a: u32, s: u32, sink: bool) -> bool {
+        let open = if sink {
+            self.rcap[s as usize]
+        } else {
+            self.rcap[a as usize]
+        };
+        open > C::ZERO
+    }
+
     /// Grows the tree of `i` through its arcs; returns the arc from the source
     /// tree to the sink tree where the trees touch, or `NONE`.
     #[inline]
@@ -869,13 +876,7 @@ where
                 continue;
             }
             let s = topo.sister(a);
-            // Residual in the direction of growth: out of i for S, into i for T.
-            let open = if sink {
-                self.rcap[s as usize]
-            } else {
-                self.rcap[a as usize]
-            };
-            if open <= C::ZERO {
+            if !self.open_for_growth(a, s, sink) {
                 continue;
             }
             let j = topo.head(a);

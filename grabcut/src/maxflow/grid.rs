@@ -106,7 +106,7 @@ impl<const K: usize> GridTopology<K> {
     /// from its first node.
     fn band(&self, nodes: u32, layer: u32) -> BandTopology<K> {
         BandTopology {
-            offset: self.offset,
+            grid: self.clone(),
             nodes,
             layer,
         }
@@ -114,11 +114,12 @@ impl<const K: usize> GridTopology<K> {
 }
 
 /// A band of a grid's layers, solved on its own, numbered from its first
-/// node: the arcs of its first and last layers that leave it are skipped
-/// (closed both ways), so it never reads or writes past its own arrays.
+/// node: the grid's arcs, except that those of its first and last layers
+/// that leave it are skipped (closed both ways), so it never reads or writes
+/// past its own arrays.
 #[derive(Debug, Clone)]
 struct BandTopology<const K: usize> {
-    offset: [i64; K],
+    grid: GridTopology<K>,
     nodes: u32,
     layer: u32,
 }
@@ -126,18 +127,15 @@ struct BandTopology<const K: usize> {
 impl<const K: usize> Topology for BandTopology<K> {
     #[inline]
     fn arcs(&self, i: u32) -> Range<u32> {
-        let k = K as u32;
-        i * k..i * k + k
+        self.grid.arcs(i)
     }
     #[inline]
     fn head(&self, a: u32) -> u32 {
-        let k = K as u32;
-        ((a / k) as i64 + self.offset[(a % k) as usize]) as u32
+        self.grid.head(a)
     }
     #[inline]
     fn sister(&self, a: u32) -> u32 {
-        let k = K as u32;
-        self.head(a) * k + ((a % k) ^ 1)
+        self.grid.sister(a)
     }
     #[inline]
     fn is_border(&self, i: u32) -> bool {
