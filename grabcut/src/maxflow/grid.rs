@@ -555,9 +555,9 @@ impl<C: Capacity> GridGraph<C> {
         first_error
     }
 
-    /// Whether node `(x, y)` of a 2-D grid (in range: unchecked beyond the
-    /// slice bounds) ended on the sink side, without the coordinate checks of
-    /// [`MaxFlow::segment`].
+    /// Whether node `(x, y)` of a 2-D grid ended on the sink side, without
+    /// the coordinate checks of [`MaxFlow::segment`]: `(x, y)` must be on the
+    /// grid (off it, the answer is another node's, or an index panic).
     #[inline]
     pub(crate) fn in_sink_2d(&self, x: u32, y: u32) -> bool {
         self.core.in_sink(self.padded_index(x, y, 0))
