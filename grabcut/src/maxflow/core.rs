@@ -43,8 +43,8 @@ const TIME_LIMIT: u16 = if cfg!(test) { 300 } else { u16::MAX - 1 };
 /// ([`Core::reroot`]). Measured on a noisy 2-core VM, `grasp segment` over the
 /// 34 GrabCut photos (sum of best-of-2 times): with 8, 0.96x the time without
 /// rebuilding; with 4, 1.06x the time with 8; with 16, 0.99x; with 32, 0.99x
-/// the time with 16. The 1 MP astronaut GrabCut graph's solve: 2.06-2.45 s
-/// without, 1.56-1.64 s with 16.
+/// the time with 16. The 1 MP astronaut GrabCut graph's solve: 1.91-2.45 s
+/// without (adaptive split), 1.45-1.64 s with 16 (four runs each).
 /// In this crate's tests, 1, so that their solves rebuild trees often.
 const REROOT_STEPS: u64 = if cfg!(test) { 1 } else { 16 };
 
