@@ -650,6 +650,14 @@ fn labels_from_cut(
         .fold((false, 0), |(c, f), (ci, fi)| (c || ci, f + fi))
 }
 
+/// Adds the pixels with palette entries `entries` and labels `labels` to
+/// their entry's count on their side (`[background, foreground]`).
+fn count_sides(counts: &mut [[u32; 2]], entries: &[u32], labels: &[Label]) {
+    for (&e, l) in entries.iter().zip(labels) {
+        counts[e as usize][usize::from(l.is_foreground())] += 1;
+    }
+}
+
 /// The index, in an image `width` wide, of pixel `q` of box `b` (counted
 /// row by row within the box).
 fn box_to_image(b: Rect, width: usize, q: usize) -> usize {
@@ -792,13 +800,8 @@ impl State {
                 }
                 _ => (w, w),
             };
-            for (&e, l) in entries[..a]
-                .iter()
-                .zip(&labels[..a])
-                .chain(entries[b..].iter().zip(&labels[b..]))
-            {
-                outside[e as usize][usize::from(l.is_foreground())] += 1;
-            }
+            count_sides(&mut outside, &entries[..a], &labels[..a]);
+            count_sides(&mut outside, &entries[b..], &labels[b..]);
         }
         let comp = vec![[0u8; 2]; palette.len()];
         let mut state = Self {
@@ -943,12 +946,11 @@ impl State {
             let w = self.width as usize;
             for y in b.y as usize..(b.y + b.height) as usize {
                 let row = y * w + b.x as usize..y * w + (b.x + b.width) as usize;
-                for (&e, l) in self.palette.index[row.clone()]
-                    .iter()
-                    .zip(&self.labels[row])
-                {
-                    counts[e as usize][usize::from(l.is_foreground())] += 1;
-                }
+                count_sides(
+                    &mut counts,
+                    &self.palette.index[row.clone()],
+                    &self.labels[row],
+                );
             }
         }
         counts
@@ -1092,14 +1094,7 @@ impl State {
         let (mut boundary, mut boundary_const) = (0.0, 0.0);
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         // Foreground labels outside the box (hard: they never change).
-        let fg_outside = {
-            let box_rows = &self.labels[row_of(0)..row_of(bh - 1) + bw];
-            let in_box = box_rows
-                .chunks(width)
-                .map(|row| row[..bw].iter().filter(|l| l.is_foreground()).count())
-                .sum::<usize>();
-            self.labels.iter().filter(|l| l.is_foreground()).count() - in_box
-        };
+        let fg_outside: usize = self.outside.iter().map(|c| c[1] as usize).sum();
         for _ in 0..p.max_iterations {
             // 1. Region costs of both labels (and their components) for every
             //    palette entry under the current models; the box's pixels and
