@@ -583,7 +583,7 @@ fn grid_dir(dx: i64, dy: i64) -> usize {
 
 /// `f(r, c)` for every pixel of a box `bw` wide and `bh` high (row `r`,
 /// column `c`), in the graph's node order, down the columns: the graph holds
-/// the box transposed (see [`State::build_graph`]). Blocks of
+/// the box transposed (see [`BoxGraph::new`]). Blocks of
 /// [`TRANSPOSE_COLUMNS`] columns run in parallel, each row by row, so that
 /// what `f` reads along a row and what is written down the columns stay in
 /// cache.
@@ -610,7 +610,7 @@ where
 }
 
 /// Sets the free labels of box `b` from the cut of its `graph` (the box
-/// transposed, see [`State::build_graph`]): `rows` are the image rows of the
+/// transposed, see [`BoxGraph::new`]): `rows` are the image rows of the
 /// box, `width` pixels each. Returns whether any label changed and how many
 /// labels of the box are foreground. Blocks of rows in parallel; a block's
 /// rows read the same cache lines of the graph (its nodes run down the box's
@@ -648,6 +648,74 @@ fn labels_from_cut(
     parts
         .into_iter()
         .fold((false, 0), |(c, f), (ci, fi)| (c || ci, f + fi))
+}
+
+/// Pixels per palette entry and side outside `free`, the box of free pixels
+/// (all of them when nothing is free): they keep their labels.
+fn outside_counts(
+    palette: &Palette,
+    labels: &[Label],
+    width: u32,
+    free: Option<Rect>,
+) -> Vec<[u32; 2]> {
+    let mut outside = vec![[0u32; 2]; palette.len()];
+    let w = width as usize;
+    for (y, (entries, labels)) in palette.index.chunks(w).zip(labels.chunks(w)).enumerate() {
+        // The row's part outside the free box: all of it, or the two sides of
+        // the box.
+        let (a, b) = match free {
+            Some(r) if (r.y..r.y + r.height).contains(&(y as u32)) => {
+                (r.x as usize, (r.x + r.width) as usize)
+            }
+            _ => (w, w),
+        };
+        count_sides(&mut outside, &entries[..a], &labels[..a]);
+        count_sides(&mut outside, &entries[b..], &labels[b..]);
+    }
+    outside
+}
+
+/// Each palette entry's k-means component on either side
+/// (`[background, foreground]`): k-means of each side's pixels, computed on
+/// its palette entries, both sides at once (each has sequential steps, the
+/// seeding's draws and the centre updates, that leave a core idle).
+fn initial_components(palette: &Palette, labels: &[Label], p: &GrabCutParams) -> Vec<[u8; 2]> {
+    // A side's palette entries (numbered locally) and the entry of each of
+    // its pixels in pixel order, so that k-means draws its seeds from the
+    // pixels as if it clustered them one by one.
+    let side = |s: usize| {
+        let mut local = vec![u32::MAX; palette.len()];
+        let mut entries: Vec<usize> = Vec::new();
+        let mut copies: Vec<u32> = Vec::new();
+        for (&e, l) in palette.index.iter().zip(labels) {
+            if usize::from(l.is_foreground()) != s {
+                continue;
+            }
+            let e = e as usize;
+            if local[e] == u32::MAX {
+                local[e] = entries.len() as u32;
+                entries.push(e);
+            }
+            copies.push(local[e]);
+        }
+        drop(local);
+        let pts: Vec<Feature> = entries.iter().map(|&e| palette.colours[e]).collect();
+        let km = KMeansParams {
+            k: p.components,
+            max_iterations: p.kmeans_iterations,
+            seed: p.seed.wrapping_add(s as u64),
+            ..KMeansParams::default()
+        };
+        (entries, kmeans_copies(&pts, &copies, &km))
+    };
+    let (bg, fg) = crate::parallel::join(|| side(0), || side(1));
+    let mut comp = vec![[0u8; 2]; palette.len()];
+    for (s, (entries, lab)) in [bg, fg].into_iter().enumerate() {
+        for (&e, &l) in entries.iter().zip(&lab) {
+            comp[e][s] = l;
+        }
+    }
+    comp
 }
 
 /// Adds the pixels with palette entries `entries` and labels `labels` to
@@ -751,6 +819,102 @@ struct State {
     lambda: f64,
 }
 
+/// The graph of the box of free pixels, with its n-links, and the t-link
+/// parts folded from hard neighbours outside the box.
+struct BoxGraph {
+    bbox: Rect,
+    /// Per box pixel, in box order: (source, sink).
+    folded: Vec<(f64, f64)>,
+    graph: GridGraph<i32>,
+}
+
+impl BoxGraph {
+    /// The graph over `bbox`, the box of free pixels of `labels` in an image
+    /// of `(width, height)`, with the n-links of `weights`.
+    fn new(
+        weights: &Weights,
+        labels: &[Label],
+        (width, height): (u32, u32),
+        p: &GrabCutParams,
+        bbox: Rect,
+    ) -> Result<Self> {
+        let (w, h) = (width as usize, height as usize);
+        let (x0, y0) = (bbox.x as usize, bbox.y as usize);
+        let (bw, bh) = (bbox.width as usize, bbox.height as usize);
+        let conn = match p.neighbourhood {
+            Neighbourhood::Four => GridConnectivity::Four,
+            Neighbourhood::Eight => GridConnectivity::Eight,
+        };
+        // The graph holds the box transposed, its rows the box's columns: a
+        // large graph's solve is split in two bands of rows, here the box's
+        // left and right halves. A photo's content is layered top to bottom
+        // (sky, object, table or ground), so its top and bottom halves differ far
+        // more in how hard they are to cut than its left and right halves,
+        // around an object boxed in the middle (the cut is the same either way;
+        // measured in the crate README).
+        let mut g = GridGraph::<i32>::new_2d(bbox.height, bbox.width, conn)?;
+        // Only the cut is used, and it is the same for every maximum flow.
+        g.set_adaptive_split(true);
+        let steps = forward_steps(p.neighbourhood);
+        let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
+        // n-links: the pairs inside the box, per direction, in the graph's order.
+        for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+            let caps = transposed_with(bw, bh, |r, c| {
+                let (x, y) = (x0 + c, y0 + r);
+                match step(x, y, (dx, dy), w, h) {
+                    Some((nx, ny)) if inside(nx, ny) => to_capacity(weights.at(x, y)[s]),
+                    _ => 0,
+                }
+            });
+            g.set_all_neighbor_capacities(grid_dir(dy, dx), &caps)?;
+        }
+        // Pairs with one pixel outside the box (where the outside pixel is hard:
+        // cutting the pair costs its weight exactly when the box pixel takes the
+        // other label) are folded into the box pixel's t-links. Such a pair
+        // starts in the row just above the box or on its last row, or in the
+        // columns on either side of its left or right edge.
+        let mut folded = vec![(0.0f64, 0.0f64); bw * bh];
+        let (x_lo, x_hi) = (x0.saturating_sub(1), (x0 + bw + 1).min(w));
+        let mut edge_cols: Vec<usize> = [x0.wrapping_sub(1), x0, x0 + bw - 1, x0 + bw]
+            .into_iter()
+            .filter(|x| (x_lo..x_hi).contains(x))
+            .collect();
+        edge_cols.dedup(); // ascending already: x0 - 1 <= x0 <= x0 + bw - 1 < x0 + bw
+        for y in y0.saturating_sub(1)..y0 + bh {
+            let full = y + 1 == y0 || y + 1 == y0 + bh;
+            let cols: &mut dyn Iterator<Item = usize> = if full {
+                &mut (x_lo..x_hi)
+            } else {
+                &mut edge_cols.iter().copied()
+            };
+            for x in cols {
+                let wq = weights.at(x, y);
+                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+                    let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
+                        continue;
+                    };
+                    let ((bx, by), other) = match (inside(x, y), inside(nx, ny)) {
+                        (true, false) => ((x, y), ny * w + nx),
+                        (false, true) => ((nx, ny), y * w + x),
+                        _ => continue,
+                    };
+                    let f = &mut folded[(by - y0) * bw + bx - x0];
+                    if labels[other].is_foreground() {
+                        f.1 += wq[s]; // box pixel on the sink side pays
+                    } else {
+                        f.0 += wq[s]; // box pixel on the source side pays
+                    }
+                }
+            }
+        }
+        Ok(Self {
+            bbox,
+            folded,
+            graph: g,
+        })
+    }
+}
+
 impl State {
     fn new(
         width: u32,
@@ -787,23 +951,25 @@ impl State {
         });
         let free = free_bbox(&labels, width, height);
         let region = free.map(|b| grown_by_one(b, width, height));
-        let weights = Weights::new(&features, width, height, p, use_depth, region);
-        let palette = Palette::of(&features);
-        let mut outside = vec![[0u32; 2]; palette.len()];
-        let w = width as usize;
-        for (y, (entries, labels)) in palette.index.chunks(w).zip(labels.chunks(w)).enumerate() {
-            // The row's part outside the free box: all of it, or the two
-            // sides of the box.
-            let (a, b) = match free {
-                Some(r) if (r.y..r.y + r.height).contains(&(y as u32)) => {
-                    (r.x as usize, (r.x + r.width) as usize)
-                }
-                _ => (w, w),
-            };
-            count_sides(&mut outside, &entries[..a], &labels[..a]);
-            count_sides(&mut outside, &entries[b..], &labels[b..]);
-        }
-        let comp = vec![[0u8; 2]; palette.len()];
+        // Two chains of independent work, side by side: the palette and the
+        // k-means components (mostly serial steps), and the pairwise weights
+        // and the graph's n-links (which do not depend on the models).
+        let ((palette, outside, comp), (weights, graph)) = crate::parallel::join(
+            || {
+                let palette = Palette::of(&features);
+                let outside = outside_counts(&palette, &labels, width, free);
+                let comp = initial_components(&palette, &labels, p);
+                (palette, outside, comp)
+            },
+            || {
+                let weights = Weights::new(&features, width, height, p, use_depth, region);
+                let graph = free
+                    .map(|b| BoxGraph::new(&weights, &labels, (width, height), p, b))
+                    .transpose();
+                (weights, graph)
+            },
+        );
+        let graph = graph?;
         let mut state = Self {
             width,
             height,
@@ -813,7 +979,7 @@ impl State {
             comp,
             outside,
             weights,
-            bbox: None,
+            bbox: graph.as_ref().map(|g| g.bbox),
             folded: Vec::new(),
             graph: None,
             bg: Gmm::fit(&[], None, None),
@@ -823,51 +989,21 @@ impl State {
             converged: false,
             lambda: 9.0 * p.gamma,
         };
+        if let Some(g) = graph {
+            state.folded = g.folded;
+            state.graph = Some(g.graph);
+        }
         state.init_models(p, free);
-        state.build_graph(p, free)?;
         Ok(state)
     }
 
-    /// k-means per side, then one assignment and fit (OpenCV's first iteration
-    /// before its cut), on the palette entries weighted by their pixels;
-    /// `free` is the box of free pixels ([`free_bbox`] of the labels).
+    /// The models of the k-means components ([`initial_components`]), then one
+    /// assignment and fit (OpenCV's first iteration before its cut), on the
+    /// palette entries weighted by their pixels; `free` is the box of free
+    /// pixels ([`free_bbox`] of the labels).
     fn init_models(&mut self, p: &GrabCutParams, free: Option<Rect>) {
         let k = p.components;
         let counts = self.side_counts(free);
-        // Per side: its palette entries (numbered locally) and the entry of
-        // each of its pixels in pixel order, so that k-means draws its seeds
-        // from the pixels as if it clustered them one by one.
-        let n = self.palette.len();
-        let mut local = [vec![u32::MAX; n], vec![u32::MAX; n]];
-        let mut entries: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
-        let mut copies: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
-        for (&e, l) in self.palette.index.iter().zip(&self.labels) {
-            let (s, e) = (usize::from(l.is_foreground()), e as usize);
-            if local[s][e] == u32::MAX {
-                local[s][e] = entries[s].len() as u32;
-                entries[s].push(e);
-            }
-            copies[s].push(local[s][e]);
-        }
-        // Both sides' k-means at once: each has sequential steps (the seeding's
-        // draws, the centre updates) that leave a core idle.
-        let colours = &self.palette.colours;
-        let side = |s: usize| {
-            let pts: Vec<Feature> = entries[s].iter().map(|&e| colours[e]).collect();
-            let km = KMeansParams {
-                k,
-                max_iterations: p.kmeans_iterations,
-                seed: p.seed.wrapping_add(s as u64),
-                ..KMeansParams::default()
-            };
-            kmeans_copies(&pts, &copies[s], &km)
-        };
-        let (bg, fg) = crate::parallel::join(|| side(0), || side(1));
-        for (s, lab) in [bg, fg].into_iter().enumerate() {
-            for (&e, &l) in entries[s].iter().zip(&lab) {
-                self.comp[e][s] = l;
-            }
-        }
         let (sb, sf) = self.statistics(k, &counts);
         self.bg = Gmm::fit(&sb, None, self.depth_fallback);
         self.fg = Gmm::fit(&sf, None, self.depth_fallback);
@@ -989,87 +1125,6 @@ impl State {
         let dims = (self.width as usize, self.height as usize);
         let steps = forward_steps(p.neighbourhood);
         boundary_in_box(&self.labels, &self.weights, &self.features, dims, steps, b)
-    }
-
-    /// The graph over `free`, the box of free pixels, with its n-links; hard
-    /// neighbours outside the box folded into t-link constants.
-    fn build_graph(&mut self, p: &GrabCutParams, free: Option<Rect>) -> Result<()> {
-        let (w, h) = (self.width as usize, self.height as usize);
-        let Some(bbox) = free else {
-            return Ok(()); // nothing to decide
-        };
-        let (x0, y0) = (bbox.x as usize, bbox.y as usize);
-        let (bw, bh) = (bbox.width as usize, bbox.height as usize);
-        let conn = match p.neighbourhood {
-            Neighbourhood::Four => GridConnectivity::Four,
-            Neighbourhood::Eight => GridConnectivity::Eight,
-        };
-        // The graph holds the box transposed, its rows the box's columns: a
-        // large graph's solve is split in two bands of rows, here the box's
-        // left and right halves. A photo's content is layered top to bottom
-        // (sky, object, table or ground), so its top and bottom halves differ far
-        // more in how hard they are to cut than its left and right halves,
-        // around an object boxed in the middle (the cut is the same either way;
-        // measured in the crate README).
-        let mut g = GridGraph::<i32>::new_2d(bbox.height, bbox.width, conn)?;
-        // Only the cut is used, and it is the same for every maximum flow.
-        g.set_adaptive_split(true);
-        let steps = forward_steps(p.neighbourhood);
-        let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
-        // n-links: the pairs inside the box, per direction, in the graph's order.
-        for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-            let caps = transposed_with(bw, bh, |r, c| {
-                let (x, y) = (x0 + c, y0 + r);
-                match step(x, y, (dx, dy), w, h) {
-                    Some((nx, ny)) if inside(nx, ny) => to_capacity(self.weights.at(x, y)[s]),
-                    _ => 0,
-                }
-            });
-            g.set_all_neighbor_capacities(grid_dir(dy, dx), &caps)?;
-        }
-        // Pairs with one pixel outside the box (where the outside pixel is hard:
-        // cutting the pair costs its weight exactly when the box pixel takes the
-        // other label) are folded into the box pixel's t-links. Such a pair
-        // starts in the row just above the box or on its last row, or in the
-        // columns on either side of its left or right edge.
-        let mut folded = vec![(0.0f64, 0.0f64); bw * bh];
-        let (x_lo, x_hi) = (x0.saturating_sub(1), (x0 + bw + 1).min(w));
-        let mut edge_cols: Vec<usize> = [x0.wrapping_sub(1), x0, x0 + bw - 1, x0 + bw]
-            .into_iter()
-            .filter(|x| (x_lo..x_hi).contains(x))
-            .collect();
-        edge_cols.dedup(); // ascending already: x0 - 1 <= x0 <= x0 + bw - 1 < x0 + bw
-        for y in y0.saturating_sub(1)..y0 + bh {
-            let full = y + 1 == y0 || y + 1 == y0 + bh;
-            let cols: &mut dyn Iterator<Item = usize> = if full {
-                &mut (x_lo..x_hi)
-            } else {
-                &mut edge_cols.iter().copied()
-            };
-            for x in cols {
-                let wq = self.weights.at(x, y);
-                for (s, &(dx, dy, _)) in steps.iter().enumerate() {
-                    let Some((nx, ny)) = step(x, y, (dx, dy), w, h) else {
-                        continue;
-                    };
-                    let ((bx, by), other) = match (inside(x, y), inside(nx, ny)) {
-                        (true, false) => ((x, y), ny * w + nx),
-                        (false, true) => ((nx, ny), y * w + x),
-                        _ => continue,
-                    };
-                    let f = &mut folded[(by - y0) * bw + bx - x0];
-                    if self.labels[other].is_foreground() {
-                        f.1 += wq[s]; // box pixel on the sink side pays
-                    } else {
-                        f.0 += wq[s]; // box pixel on the source side pays
-                    }
-                }
-            }
-        }
-        self.bbox = Some(bbox);
-        self.folded = folded;
-        self.graph = Some(g);
-        Ok(())
     }
 
     fn run(&mut self, p: &GrabCutParams) -> Result<()> {
