@@ -449,10 +449,13 @@ where
     let (w, h) = image.dimensions();
     let n = w as usize * h as usize;
     let rgb = &image.as_raw()[..3 * n];
-    let mut f: Vec<Feature> = rgb
-        .chunks_exact(3)
-        .map(|c| [f32::from(c[0]), f32::from(c[1]), f32::from(c[2]), f32::NAN])
-        .collect();
+    // In parallel: writing fresh memory is mostly page faults.
+    let mut f: Vec<Feature> = vec![[0.0; 4]; n];
+    crate::parallel::for_chunks_mut(&mut f, |start, out| {
+        for (o, c) in out.iter_mut().zip(rgb[3 * start..].chunks_exact(3)) {
+            *o = [f32::from(c[0]), f32::from(c[1]), f32::from(c[2]), f32::NAN];
+        }
+    });
     if let Some(d) = depth {
         if d.image.dimensions() != (w, h) {
             return Err(Error::DimensionMismatch {
