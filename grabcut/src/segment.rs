@@ -614,16 +614,16 @@ where
 
 /// Sets the free labels of box `b` from the cut of its `graph` (the box
 /// transposed, see [`BoxGraph::new`]): `rows` are the image rows of the
-/// box, `width` pixels each. Returns whether any label changed and how many
-/// labels of the box are foreground. Blocks of rows in parallel; a block's
-/// rows read the same cache lines of the graph (its nodes run down the box's
-/// columns).
+/// box, `width` pixels each. Returns the labels that changed (indices into
+/// `rows`, ascending) and how many labels of the box are foreground. Blocks of
+/// rows in parallel; a block's rows read the same cache lines of the graph
+/// (its nodes run down the box's columns).
 fn labels_from_cut(
     rows: &mut [Label],
     width: usize,
     b: Rect,
     graph: &GridGraph<i32>,
-) -> (bool, usize) {
+) -> (Vec<u32>, usize) {
     let (x0, bw) = (b.x as usize, b.width as usize);
     let mut blocks: Vec<(usize, &mut [Label])> = rows
         .chunks_mut(ROW_BLOCK * width)
@@ -631,7 +631,7 @@ fn labels_from_cut(
         .map(|(i, block)| (i * ROW_BLOCK, block))
         .collect();
     let parts = crate::parallel::map_each_mut(&mut blocks, |(r0, block)| {
-        let (mut changed, mut fg) = (false, 0);
+        let (mut changed, mut fg) = (Vec::new(), 0);
         for (r, row) in (*r0..).zip(block.chunks_mut(width)) {
             for (c, l) in row[x0..x0 + bw].iter_mut().enumerate() {
                 if l.is_free() {
@@ -640,7 +640,9 @@ fn labels_from_cut(
                     } else {
                         Label::ProbablyForeground
                     };
-                    changed |= *l != new;
+                    if *l != new {
+                        changed.push((r * width + x0 + c) as u32);
+                    }
                     *l = new;
                 }
                 fg += usize::from(l.is_foreground());
@@ -648,9 +650,70 @@ fn labels_from_cut(
         }
         (changed, fg)
     });
+    let fg = parts.iter().map(|p| p.1).sum();
+    (parts.into_iter().flat_map(|p| p.0).collect(), fg)
+}
+
+/// The change of the region and of the boundary energy (Eq. 2-4) when the
+/// pixels `changed` (ascending indices into `labels`, each a free pixel whose
+/// side flipped) took their sides in `labels`; `before` holds the labels of
+/// the pixels `off..` before. `cost(i, fg)` is pixel `i`'s region cost on a
+/// side. Only the pairs with a changed pixel count: a pair of two changed
+/// pixels keeps its cost (both flipped), one with a single changed pixel `p`
+/// gains its weight if `p` now differs from its neighbour and loses it if not.
+/// The sums run in chunks of `changed`, added in order.
+#[allow(clippy::too_many_arguments)] // the energy's parts, each read once
+fn energy_change<F>(
+    labels: &[Label],
+    (before, off): (&[Label], usize),
+    changed: &[u32],
+    cost: F,
+    weights: &Weights,
+    features: &[Feature],
+    (w, h): (usize, usize),
+    steps: &[(i64, i64, f64)],
+) -> (f64, f64)
+where
+    F: Fn(usize, bool) -> f64 + Sync,
+{
+    let flipped = |i: usize| {
+        i.checked_sub(off)
+            .and_then(|j| before.get(j))
+            .is_some_and(|b| b.is_foreground() != labels[i].is_foreground())
+    };
+    let parts = map_chunks(changed.len(), |a, b| {
+        let (mut region, mut boundary) = (0.0, 0.0);
+        for &i in &changed[a..b] {
+            let i = i as usize;
+            let (x, y, fg) = (i % w, i / w, labels[i].is_foreground());
+            region += cost(i, fg) - cost(i, !fg);
+            for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+                // The pair along step s from (x, y), then the one reaching it.
+                let ahead = step(x, y, (dx, dy), w, h).map(|q| (q, (x, y)));
+                let (bx, by) = (
+                    x.wrapping_add_signed(-dx as isize),
+                    y.wrapping_sub(dy as usize),
+                );
+                let behind = (bx < w && by < h).then_some(((bx, by), (bx, by)));
+                for ((qx, qy), (sx, sy)) in ahead.into_iter().chain(behind) {
+                    let q = qy * w + qx;
+                    if flipped(q) {
+                        continue;
+                    }
+                    let wq = weights.of(features, sx, sy, s);
+                    if labels[q].is_foreground() != fg {
+                        boundary += wq;
+                    } else {
+                        boundary -= wq;
+                    }
+                }
+            }
+        }
+        (region, boundary)
+    });
     parts
         .into_iter()
-        .fold((false, 0), |(c, f), (ci, fi)| (c || ci, f + fi))
+        .fold((0.0, 0.0), |(r, b), (ri, bi)| (r + ri, b + bi))
 }
 
 /// Pixels per palette entry and side outside `free`, the box of free pixels
@@ -1123,13 +1186,6 @@ impl State {
         (sb, sf)
     }
 
-    /// Boundary energy of the pairs with at least one pixel in `b` (Eq. 4).
-    fn boundary_in_box(&self, p: &GrabCutParams, b: Rect) -> f64 {
-        let dims = (self.width as usize, self.height as usize);
-        let steps = forward_steps(p.neighbourhood);
-        boundary_in_box(&self.labels, &self.weights, &self.features, dims, steps, b)
-    }
-
     fn run(&mut self, p: &GrabCutParams) -> Result<()> {
         let k = p.components;
         let Some(bbox) = self.bbox else {
@@ -1149,7 +1205,7 @@ impl State {
         };
         // The boundary energy of the labels, and its part from the pairs away
         // from the box (which never changes): both set beside the first cut.
-        let (mut boundary, mut boundary_const) = (0.0, 0.0);
+        let mut boundary = 0.0;
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         // Foreground labels outside the box (hard: they never change).
         let fg_outside: usize = self.outside.iter().map(|c| c[1] as usize).sum();
@@ -1209,28 +1265,23 @@ impl State {
             });
             graph.set_all_terminal_capacities(&tlinks)?;
             drop(tlinks);
-            // Before the first cut, beside it (the cut's second core is often
-            // idle): pairs away from the box never change, so their boundary
-            // energy is a constant.
+            // The boundary energy of the initial labels, beside the first cut
+            // (the cut's second core is often idle); after each cut it changes
+            // by `energy_change`.
             let (features, weights, height) = (&self.features, &self.weights, self.height as usize);
             let first = self.energies.is_empty();
             let (solved, initial) = crate::parallel::join(
                 || graph.maxflow(),
                 || {
                     first.then(|| {
+                        let whole = Rect::new(0, 0, width as u32, height as u32);
                         let steps = forward_steps(p.neighbourhood);
-                        let in_box = |b| {
-                            boundary_in_box(labels, weights, features, (width, height), steps, b)
-                        };
-                        let whole = in_box(Rect::new(0, 0, width as u32, height as u32));
-                        let near = in_box(bbox);
-                        (whole - near, near)
+                        boundary_in_box(labels, weights, features, (width, height), steps, whole)
                     })
                 },
             );
-            if let Some((constant, in_box)) = initial {
-                boundary_const = constant;
-                boundary = constant + in_box;
+            if let Some(initial) = initial {
+                boundary = initial;
             }
             let e_before = outside + unary_before + boundary;
             if let Some((e_last, bg, fg)) = &last
@@ -1247,11 +1298,28 @@ impl State {
             // Only the box's rows change.
             let box_rows = bbox.y as usize * width..(bbox.y + bbox.height) as usize * width;
             let before = self.labels[box_rows.clone()].to_vec();
-            let (mut changed, fg_in_box) =
+            let (flipped, fg_in_box) =
                 labels_from_cut(&mut self.labels[box_rows.clone()], width, bbox, graph);
+            let cost = |i: usize, fg: bool| {
+                let c = table[index[i] as usize];
+                f64::from(if fg { c.cf } else { c.cb })
+            };
+            let offset = box_rows.start;
+            let flipped: Vec<u32> = flipped.into_iter().map(|i| i + offset as u32).collect();
+            let (d_unary, d_boundary) = energy_change(
+                &self.labels,
+                (&before, offset),
+                &flipped,
+                cost,
+                &self.weights,
+                &self.features,
+                (width, height),
+                forward_steps(p.neighbourhood),
+            );
             let boundary_before = boundary;
-            boundary = boundary_const + self.boundary_in_box(p, bbox);
-            let mut e = outside + unary_box(&self.labels) + boundary;
+            boundary += d_boundary;
+            let mut changed = !flipped.is_empty();
+            let mut e = outside + (unary_before + d_unary) + boundary;
             if e > e_before {
                 // The integer cut missed the exact optimum: keep the old labels.
                 self.labels[box_rows].copy_from_slice(&before);
@@ -1395,6 +1463,88 @@ mod tests {
                     e <= least + slack && e >= least - 1e-9,
                     "{bw}x{bh} {neighbourhood:?} #{instance}: cut energy {e}, least {least}"
                 );
+            }
+        }
+    }
+
+    /// The energy change of a set of flips, counted over the flipped pixels'
+    /// pairs, is the difference of the energies computed in full, for flips
+    /// next to one another, at the box's edges and at the image's.
+    #[test]
+    fn energy_change_matches_the_energies_in_full() {
+        let mut rng = SplitMix64::new(0x5eed);
+        for neighbourhood in [Neighbourhood::Four, Neighbourhood::Eight] {
+            for instance in 0..8u64 {
+                let (w, h) = (9u32, 7u32);
+                // The box reaches the image's right and bottom edges.
+                let b = Rect::new(2, 1, 7, 6);
+                let img = RgbImage::from_fn(w, h, |_, _| {
+                    image::Rgb([0, 1, 2].map(|_| (rng.next_u64() % 256) as u8))
+                });
+                let p = GrabCutParams {
+                    neighbourhood,
+                    seed: instance,
+                    ..GrabCutParams::default()
+                };
+                let labels = initial_labels(Init::Rect(b), w, h).unwrap();
+                let feats = features(&img, None::<Depth<'_, Vec<u16>>>, &p, &labels).unwrap();
+                let mut st = State::new(w, h, feats, labels, &p).unwrap();
+                let table = st.score_palette(&st.scorers(p.data_term));
+                let index = &st.palette.index;
+                let cost = |i: usize, fg: bool| {
+                    let c = table[index[i] as usize];
+                    f64::from(if fg { c.cf } else { c.cb })
+                };
+                let dims = (w as usize, h as usize);
+                let steps = forward_steps(neighbourhood);
+                let whole = Rect::new(0, 0, w, h);
+                let energy = |labels: &[Label]| {
+                    let unary: f64 = (0..labels.len())
+                        .map(|i| cost(i, labels[i].is_foreground()))
+                        .sum();
+                    let boundary =
+                        boundary_in_box(labels, &st.weights, &st.features, dims, steps, whole);
+                    (unary, boundary)
+                };
+                // Random box labels, then a random set of them flipped.
+                for i in 0..st.labels.len() {
+                    if st.labels[i].is_free() && rng.next_u64().is_multiple_of(2) {
+                        st.labels[i] = Label::ProbablyBackground;
+                    }
+                }
+                let before = st.labels.clone();
+                let mut flipped = Vec::new();
+                for i in 0..st.labels.len() {
+                    if st.labels[i].is_free() && rng.next_u64().is_multiple_of(3) {
+                        st.labels[i] = if st.labels[i].is_foreground() {
+                            Label::ProbablyBackground
+                        } else {
+                            Label::ProbablyForeground
+                        };
+                        flipped.push(i as u32);
+                    }
+                }
+                // `before` as the labels of the box's rows only.
+                let off = b.y as usize * w as usize;
+                let (d_unary, d_boundary) = energy_change(
+                    &st.labels,
+                    (&before[off..], off),
+                    &flipped,
+                    cost,
+                    &st.weights,
+                    &st.features,
+                    dims,
+                    steps,
+                );
+                let ((u0, b0), (u1, b1)) = (energy(&before), energy(&st.labels));
+                assert!((u1 - u0 - d_unary).abs() < 1e-9 * u0.abs().max(1.0));
+                assert!(
+                    (b1 - b0 - d_boundary).abs() < 1e-9 * b0.abs().max(1.0),
+                    "{neighbourhood:?} #{instance}: {} vs {d_boundary}",
+                    b1 - b0
+                );
+                assert!(d_boundary != 0.0, "the flips change the boundary");
+                st.labels = before;
             }
         }
     }
