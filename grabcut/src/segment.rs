@@ -1241,25 +1241,43 @@ impl State {
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
             let (labels, folded, lambda) = (&self.labels, &self.folded, self.lambda);
+            // A free pixel's t-links (source, sink), before the folded parts.
+            let free_tlinks = |cost: EntryCost| {
+                let (cb, cf) = (f64::from(cost.cb), f64::from(cost.cf));
+                let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
+                let m = cb.min(cf);
+                // Source side = foreground: cutting source -> p (p in the
+                // background) costs D_bg, p -> sink D_fg.
+                if m.is_finite() {
+                    (cb - m, cf - m)
+                } else {
+                    (0.0, 0.0)
+                }
+            };
+            // Those of a free pixel away from the box's edges (nothing folded)
+            // depend on its palette entry alone: once per entry.
+            let entry_tlinks: Vec<(i32, i32)> = map_chunks(table.len(), |a, b| {
+                table[a..b]
+                    .iter()
+                    .map(|&cost| {
+                        let (src, snk) = free_tlinks(cost);
+                        (to_capacity(src), to_capacity(snk))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .concat();
             // In the graph's node order; freed before the cut.
             let tlinks = transposed_with(bw, bh, |r, c| {
-                let cost = table[index[row_of(r) + c] as usize];
+                let label = labels[row_of(r) + c];
+                let edge = r == 0 || c == 0 || r + 1 == bh || c + 1 == bw;
+                if label.is_free() && !edge {
+                    return entry_tlinks[index[row_of(r) + c] as usize];
+                }
                 let (fs, ft) = folded[r * bw + c];
-                let (cb, cf) = (f64::from(cost.cb), f64::from(cost.cf));
-                let (src, snk) = match labels[row_of(r) + c] {
+                let (src, snk) = match label {
                     Label::Background => (0.0, lambda),
                     Label::Foreground => (lambda, 0.0),
-                    _ => {
-                        let (cb, cf) = (cb.min(cf + TLINK_CLAMP), cf.min(cb + TLINK_CLAMP));
-                        let m = cb.min(cf);
-                        // Source side = foreground: cutting source -> p (p
-                        // in the background) costs D_bg, p -> sink D_fg.
-                        if m.is_finite() {
-                            (cb - m, cf - m)
-                        } else {
-                            (0.0, 0.0)
-                        }
-                    }
+                    _ => free_tlinks(table[index[row_of(r) + c] as usize]),
                 };
                 (to_capacity(src + ft), to_capacity(snk + fs))
             });
