@@ -925,11 +925,12 @@ impl BoxGraph {
         let inside = |x: usize, y: usize| x.wrapping_sub(x0) < bw && y.wrapping_sub(y0) < bh;
         // n-links: the pairs inside the box, per direction, in the graph's order.
         for (s, &(dx, dy, _)) in steps.iter().enumerate() {
+            // The box lies in the image: a neighbour in the box is in the image.
             let caps = transposed_with(bw, bh, |r, c| {
-                let (x, y) = (x0 + c, y0 + r);
-                match step(x, y, (dx, dy), w, h) {
-                    Some((nx, ny)) if inside(nx, ny) => to_capacity(weights.at(x, y)[s]),
-                    _ => 0,
+                if c.wrapping_add_signed(dx as isize) < bw && r + (dy as usize) < bh {
+                    to_capacity(weights.at(x0 + c, y0 + r)[s])
+                } else {
+                    0
                 }
             });
             g.set_all_neighbor_capacities(grid_dir(dy, dx), &caps)?;
