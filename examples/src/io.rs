@@ -19,7 +19,7 @@ fn decode(path: &Path, what: &str) -> Result<image::DynamicImage, CliError> {
 
 /// Reads an 8-bit colour image (PNG or JPEG; grey images are expanded to RGB).
 pub(crate) fn read_rgb(path: &Path) -> Result<RgbImage, CliError> {
-    Ok(decode(path, "image")?.to_rgb8())
+    Ok(decode(path, "image")?.into_rgb8())
 }
 
 /// Writes an 8-bit grey PNG.
