@@ -1204,8 +1204,8 @@ impl State {
             (0..bbox.height as usize)
                 .map(move |r| (r * bw..(r + 1) * bw, row_of(r)..row_of(r) + bw))
         };
-        // The boundary energy of the labels, and its part from the pairs away
-        // from the box (which never changes): both set beside the first cut.
+        // The boundary energy of the labels: set beside the first cut, then
+        // changed by each cut's flips.
         let mut boundary = 0.0;
         let mut last: Option<(f64, Gmm, Gmm)> = None;
         // Foreground labels outside the box (hard: they never change).
