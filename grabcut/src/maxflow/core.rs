@@ -1057,6 +1057,11 @@ where
                     d -= 1;
                     j = topo.head(self.nodes[j as usize].parent);
                 }
+                if best_d == 1 {
+                    // A root: no parent is nearer, and a later one at the
+                    // same distance would not be taken.
+                    break;
+                }
             }
         }
         let iu = i as usize;
