@@ -91,8 +91,8 @@ pub(crate) struct Node<C> {
     parent: u32,
     /// Active-list link: `NONE` = not queued; the last node links to itself.
     next: u32,
-    /// Time stamp of `dist`: the clock wraps every 65 534 rounds, when every
-    /// stamp is reset (`Core::tick`).
+    /// Time stamp of `dist`: the clock ticks once per augmentation and wraps
+    /// every 65 534 ticks, when every stamp is reset (`Core::tick`).
     ts: u16,
     /// Distance to the terminal (a heuristic: correctness never depends on it),
     /// saturating at 255.
@@ -750,8 +750,12 @@ where
                 }
             }
             let middle = self.grow(topo, i);
-            self.tick();
             if middle != NONE {
+                // A new stamp for the adoption ahead (BK 3.04 takes one after
+                // every growth step; only the adoptions need them, and
+                // fewer stamps mean fewer resets at the wrap of the 16-bit
+                // clock, each a pass over every node).
+                self.tick();
                 // Keep i current: it may have more arcs to the other tree.
                 self.nodes[i as usize].next = i;
                 self.current = i;
