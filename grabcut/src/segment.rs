@@ -1036,7 +1036,10 @@ impl State {
                 (weights, graph)
             },
         );
-        let graph = graph?;
+        let (bbox, folded, graph) = match graph? {
+            Some(g) => (Some(g.bbox), g.folded, Some(g.graph)),
+            None => (None, Vec::new(), None),
+        };
         let mut state = Self {
             width,
             height,
@@ -1046,9 +1049,9 @@ impl State {
             comp,
             outside,
             weights,
-            bbox: graph.as_ref().map(|g| g.bbox),
-            folded: Vec::new(),
-            graph: None,
+            bbox,
+            folded,
+            graph,
             bg: Gmm::fit(&[], None, None),
             fg: Gmm::fit(&[], None, None),
             depth_fallback,
@@ -1056,10 +1059,6 @@ impl State {
             converged: false,
             lambda: 9.0 * p.gamma,
         };
-        if let Some(g) = graph {
-            state.folded = g.folded;
-            state.graph = Some(g.graph);
-        }
         state.init_models(p, free);
         Ok(state)
     }
