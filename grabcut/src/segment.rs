@@ -873,9 +873,9 @@ struct State {
     weights: Weights,
     /// The box of free pixels (graph nodes); `None` when nothing is free.
     bbox: Option<Rect>,
-    /// Folded t-link parts (source, sink) per box pixel, from hard neighbours
+    /// Folded t-link parts of the box's edge pixels, from hard neighbours
     /// outside the box.
-    folded: Vec<(f64, f64)>,
+    folded: Folded,
     graph: Option<GridGraph<i32>>,
     bg: Gmm,
     fg: Gmm,
@@ -885,12 +885,55 @@ struct State {
     lambda: f64,
 }
 
+/// The t-link parts (source, sink) folded into a box's pixels from their hard
+/// neighbours outside it: only the pixels on the box's edges have any, so
+/// only those are stored (a large box's interior would take 16 bytes a pixel).
+struct Folded {
+    bw: usize,
+    bh: usize,
+    /// The top row, the bottom row, then the left and the right column
+    /// without their corners.
+    edges: Vec<(f64, f64)>,
+}
+
+impl Folded {
+    fn new(bw: usize, bh: usize) -> Self {
+        Self {
+            bw,
+            bh,
+            edges: vec![(0.0, 0.0); 2 * bw + 2 * bh.saturating_sub(2)],
+        }
+    }
+
+    /// The slot of box pixel `(r, c)` if it is on an edge.
+    #[inline]
+    fn slot(&self, r: usize, c: usize) -> Option<usize> {
+        let (bw, bh) = (self.bw, self.bh);
+        if r == 0 {
+            Some(c)
+        } else if r + 1 == bh {
+            Some(bw + c)
+        } else if c == 0 {
+            Some(2 * bw + r - 1)
+        } else if c + 1 == bw {
+            Some(2 * bw + bh - 2 + r - 1)
+        } else {
+            None
+        }
+    }
+
+    /// The parts of box pixel `(r, c)`: zero inside the box.
+    #[inline]
+    fn at(&self, r: usize, c: usize) -> (f64, f64) {
+        self.slot(r, c).map_or((0.0, 0.0), |s| self.edges[s])
+    }
+}
+
 /// The graph of the box of free pixels, with its n-links, and the t-link
 /// parts folded from hard neighbours outside the box.
 struct BoxGraph {
     bbox: Rect,
-    /// Per box pixel, in box order: (source, sink).
-    folded: Vec<(f64, f64)>,
+    folded: Folded,
     graph: GridGraph<i32>,
 }
 
@@ -940,7 +983,7 @@ impl BoxGraph {
         // other label) are folded into the box pixel's t-links. Such a pair
         // starts in the row just above the box or on its last row, or in the
         // columns on either side of its left or right edge.
-        let mut folded = vec![(0.0f64, 0.0f64); bw * bh];
+        let mut folded = Folded::new(bw, bh);
         let (x_lo, x_hi) = (x0.saturating_sub(1), (x0 + bw + 1).min(w));
         let mut edge_cols: Vec<usize> = [x0.wrapping_sub(1), x0, x0 + bw - 1, x0 + bw]
             .into_iter()
@@ -965,7 +1008,9 @@ impl BoxGraph {
                         (false, true) => ((nx, ny), y * w + x),
                         _ => continue,
                     };
-                    let f = &mut folded[(by - y0) * bw + bx - x0];
+                    let slot = folded.slot(by - y0, bx - x0);
+                    let f =
+                        &mut folded.edges[slot.expect("a pair leaving the box starts at its edge")];
                     if labels[other].is_foreground() {
                         f.1 += wq[s]; // box pixel on the sink side pays
                     } else {
@@ -1038,7 +1083,7 @@ impl State {
         );
         let (bbox, folded, graph) = match graph? {
             Some(g) => (Some(g.bbox), g.folded, Some(g.graph)),
-            None => (None, Vec::new(), None),
+            None => (None, Folded::new(0, 0), None),
         };
         let mut state = Self {
             width,
@@ -1273,7 +1318,7 @@ impl State {
                 if label.is_free() && !edge {
                     return entry_tlinks[index[row_of(r) + c] as usize];
                 }
-                let (fs, ft) = folded[r * bw + c];
+                let (fs, ft) = folded.at(r, c);
                 let (src, snk) = match label {
                     Label::Background => (0.0, lambda),
                     Label::Foreground => (lambda, 0.0),
