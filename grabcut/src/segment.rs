@@ -614,8 +614,8 @@ where
 
 /// Sets the free labels of box `b` from the cut of its `graph` (the box
 /// transposed, see [`BoxGraph::new`]): `rows` are the image rows of the
-/// box, `width` pixels each. Returns the labels that changed (indices into
-/// `rows`, ascending) and how many labels of the box are foreground. Blocks of
+/// box, `width` pixels each. Returns the labels that changed (image indices,
+/// ascending) and how many labels of the box are foreground. Blocks of
 /// rows in parallel; a block's rows read the same cache lines of the graph
 /// (its nodes run down the box's columns).
 fn labels_from_cut(
@@ -624,7 +624,7 @@ fn labels_from_cut(
     b: Rect,
     graph: &GridGraph<i32>,
 ) -> (Vec<u32>, usize) {
-    let (x0, bw) = (b.x as usize, b.width as usize);
+    let (x0, y0, bw) = (b.x as usize, b.y as usize, b.width as usize);
     let mut blocks: Vec<(usize, &mut [Label])> = rows
         .chunks_mut(ROW_BLOCK * width)
         .enumerate()
@@ -641,7 +641,7 @@ fn labels_from_cut(
                         Label::ProbablyForeground
                     };
                     if *l != new {
-                        changed.push((r * width + x0 + c) as u32);
+                        changed.push(((y0 + r) * width + x0 + c) as u32);
                     }
                     *l = new;
                 }
@@ -920,12 +920,6 @@ impl Folded {
         } else {
             None
         }
-    }
-
-    /// The parts of box pixel `(r, c)`: zero inside the box.
-    #[inline]
-    fn at(&self, r: usize, c: usize) -> (f64, f64) {
-        self.slot(r, c).map_or((0.0, 0.0), |s| self.edges[s])
     }
 }
 
@@ -1261,27 +1255,22 @@ impl State {
             let scorers = self.scorers(p.data_term);
             let table = self.score_palette(&scorers);
             let index = &self.palette.index;
-            // Row sums in parallel, added in row order (the bits of a serial sum).
-            let unary_box = |labels: &[Label]| -> f64 {
-                let row_sums = map_blocks(bh, ROW_BLOCK, |a, e| {
-                    rows()
-                        .skip(a)
-                        .take(e - a)
-                        .map(|(_, i)| {
-                            index[i.clone()]
-                                .iter()
-                                .zip(&labels[i])
-                                .map(|(&e, l)| {
-                                    let c = table[e as usize];
-                                    f64::from(if l.is_foreground() { c.cf } else { c.cb })
-                                })
-                                .sum::<f64>()
-                        })
-                        .collect::<Vec<f64>>()
-                });
-                row_sums.iter().flatten().sum::<f64>()
+            // Pixel i's region cost on a side.
+            let cost = |i: usize, fg: bool| {
+                let c = table[index[i] as usize];
+                f64::from(if fg { c.cf } else { c.cb })
             };
-            let unary_before = unary_box(&self.labels);
+            // The box's region costs: row sums in parallel, added in row order
+            // (the bits of a serial sum).
+            let labels = &self.labels;
+            let row_sums = map_blocks(bh, ROW_BLOCK, |a, e| {
+                rows()
+                    .skip(a)
+                    .take(e - a)
+                    .map(|(_, i)| i.map(|i| cost(i, labels[i].is_foreground())).sum::<f64>())
+                    .collect::<Vec<f64>>()
+            });
+            let unary_before = row_sums.iter().flatten().sum::<f64>();
             let outside = self.outside_cost(&table);
             // 2. t-links and the cut, re-solved from the previous flow and trees.
             let graph = self.graph.as_mut().expect("a box has a graph");
@@ -1314,11 +1303,11 @@ impl State {
             // In the graph's node order; freed before the cut.
             let tlinks = transposed_with(bw, bh, |r, c| {
                 let label = labels[row_of(r) + c];
-                let edge = r == 0 || c == 0 || r + 1 == bh || c + 1 == bw;
-                if label.is_free() && !edge {
+                let slot = folded.slot(r, c);
+                if label.is_free() && slot.is_none() {
                     return entry_tlinks[index[row_of(r) + c] as usize];
                 }
-                let (fs, ft) = folded.at(r, c);
+                let (fs, ft) = slot.map_or((0.0, 0.0), |s| folded.edges[s]);
                 let (src, snk) = match label {
                     Label::Background => (0.0, lambda),
                     Label::Foreground => (lambda, 0.0),
@@ -1363,15 +1352,9 @@ impl State {
             let before = self.labels[box_rows.clone()].to_vec();
             let (flipped, fg_in_box) =
                 labels_from_cut(&mut self.labels[box_rows.clone()], width, bbox, graph);
-            let cost = |i: usize, fg: bool| {
-                let c = table[index[i] as usize];
-                f64::from(if fg { c.cf } else { c.cb })
-            };
-            let offset = box_rows.start;
-            let flipped: Vec<u32> = flipped.into_iter().map(|i| i + offset as u32).collect();
             let (d_unary, d_boundary) = energy_change(
                 &self.labels,
-                (&before, offset),
+                (&before, box_rows.start),
                 &flipped,
                 cost,
                 &self.weights,
