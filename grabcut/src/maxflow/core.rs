@@ -78,6 +78,13 @@ pub(crate) trait Topology {
     fn leaves(&self, _a: u32) -> bool {
         false
     }
+    /// The arcs of node `i` among the nodes being solved: all of them, but
+    /// those of a border node that leave them.
+    #[inline]
+    fn arcs_within(&self, i: u32) -> impl Iterator<Item = u32> {
+        let border = self.is_border(i);
+        self.arcs(i).filter(move |&a| !(border && self.leaves(a)))
+    }
 }
 
 /// The state of one node, kept together: growth and adoption read all of it.
@@ -560,11 +567,7 @@ where
             if self.nodes[i as usize].tr <= C::ZERO {
                 continue;
             }
-            let border = topo.is_border(i);
-            for a in topo.arcs(i) {
-                if border && topo.leaves(a) {
-                    continue;
-                }
+            for a in topo.arcs_within(i) {
                 let r = self.rcap[a as usize];
                 if r <= C::ZERO {
                     continue;
@@ -650,11 +653,7 @@ where
             if self.nodes[iu].parent == NONE || self.is_sink(i) != to_sink {
                 self.set_active(i);
                 self.set_sink(i, to_sink);
-                let border = topo.is_border(i);
-                for a in topo.arcs(i) {
-                    if border && topo.leaves(a) {
-                        continue;
-                    }
+                for a in topo.arcs_within(i) {
                     let j = topo.head(a);
                     let ju = j as usize;
                     if self.nodes[ju].flags & MARKED != 0 {
@@ -810,11 +809,7 @@ where
             head += 1;
             let sink = self.is_sink(i);
             let d = self.nodes[i as usize].dist.saturating_add(1);
-            let border = topo.is_border(i);
-            for a in topo.arcs(i) {
-                if border && topo.leaves(a) {
-                    continue;
-                }
+            for a in topo.arcs_within(i) {
                 let s = topo.sister(a);
                 if !self.open_for_growth(a, s, sink) {
                     continue;
@@ -874,11 +869,7 @@ where
         let iu = i as usize;
         let sink = self.is_sink(i);
         let (ts_i, dist_i) = (self.nodes[iu].ts, self.nodes[iu].dist);
-        let border = topo.is_border(i);
-        for a in topo.arcs(i) {
-            if border && topo.leaves(a) {
-                continue;
-            }
+        for a in topo.arcs_within(i) {
             let s = topo.sister(a);
             if !self.open_for_growth(a, s, sink) {
                 continue;
@@ -1009,11 +1000,7 @@ where
         let time = self.time;
         let mut best = NONE;
         let mut best_d = u32::MAX;
-        let border = topo.is_border(i);
-        for a0 in topo.arcs(i) {
-            if border && topo.leaves(a0) {
-                continue;
-            }
+        for a0 in topo.arcs_within(i) {
             // The residual from the candidate parent j towards i (S) or from i to j (T).
             let open = if sink {
                 self.rcap[a0 as usize]
@@ -1076,11 +1063,7 @@ where
             return;
         }
         self.nodes[iu].parent = NONE;
-        let border = topo.is_border(i);
-        for a0 in topo.arcs(i) {
-            if border && topo.leaves(a0) {
-                continue;
-            }
+        for a0 in topo.arcs_within(i) {
             let j = topo.head(a0);
             let ju = j as usize;
             let pj = self.nodes[ju].parent;
