@@ -571,34 +571,44 @@ where
     /// two arcs was gone) and its orphans (318 k to 183 k).
     fn push_short_paths<T: Topology>(&mut self, topo: &T) -> Result<()> {
         for i in 0..self.nodes() as u32 {
-            if self.nodes[i as usize].tr <= C::ZERO {
+            self.push_short_paths_from(topo, i, |_| true)?;
+        }
+        Ok(())
+    }
+
+    /// [`Core::push_short_paths`] from node `i`, if it has source residual,
+    /// through nodes that are `usable` only.
+    #[inline]
+    fn push_short_paths_from<T: Topology>(
+        &mut self,
+        topo: &T,
+        i: u32,
+        usable: impl Fn(&Node<C>) -> bool,
+    ) -> Result<()> {
+        if self.nodes[i as usize].tr <= C::ZERO {
+            return Ok(());
+        }
+        for a in topo.arcs_within(i) {
+            let nj = &self.nodes[topo.head(a) as usize];
+            if nj.tr < C::ZERO && usable(nj) && self.push_path(topo, i, &[a])? {
+                return Ok(());
+            }
+        }
+        for a in topo.arcs_within(i) {
+            let nj = &self.nodes[topo.head(a) as usize];
+            if self.rcap[a as usize] <= C::ZERO || nj.tr != C::ZERO || !usable(nj) {
                 continue;
             }
-            for a in topo.arcs_within(i) {
-                let j = topo.head(a);
-                if self.nodes[j as usize].tr < C::ZERO && self.push_path(topo, i, &[a])? {
-                    break;
-                }
-            }
-            if self.nodes[i as usize].tr <= C::ZERO {
-                continue;
-            }
-            'first: for a in topo.arcs_within(i) {
-                let j = topo.head(a);
-                if self.rcap[a as usize] <= C::ZERO || self.nodes[j as usize].tr != C::ZERO {
+            for b in topo.arcs_within(topo.head(a)) {
+                let nk = &self.nodes[topo.head(b) as usize];
+                if nk.tr >= C::ZERO || !usable(nk) {
                     continue;
                 }
-                for b in topo.arcs_within(j) {
-                    let k = topo.head(b);
-                    if self.nodes[k as usize].tr >= C::ZERO {
-                        continue;
-                    }
-                    if self.push_path(topo, i, &[a, b])? {
-                        break 'first;
-                    }
-                    if self.rcap[a as usize] <= C::ZERO {
-                        break;
-                    }
+                if self.push_path(topo, i, &[a, b])? {
+                    return Ok(());
+                }
+                if self.rcap[a as usize] <= C::ZERO {
+                    break;
                 }
             }
         }
@@ -663,12 +673,20 @@ where
         }
     }
 
-    fn reuse_init<T: Topology>(&mut self, topo: &T) {
+    fn reuse_init<T: Topology>(&mut self, topo: &T) -> Result<()> {
         // Nodes already queued from the last solve stay valid; marked ones are
         // processed here (BK 3.04 maxflow_reuse_trees_init).
         self.orphans.clear();
         self.tick();
         let marked = std::mem::take(&mut self.marked);
+        // The short paths among marked nodes first, as a fresh solve does
+        // (`push_short_paths`): every node whose residuals they change is
+        // repaired below, and what they open (arcs back towards the source)
+        // joins no tree to the other but through a node that changes trees,
+        // and so is grown again.
+        for &i in &marked {
+            self.push_short_paths_from(topo, i, |n| n.flags & MARKED != 0)?;
+        }
         for &i in &marked {
             // Unmark as we go: a neighbour still marked is handled in its own turn.
             let iu = i as usize;
@@ -725,6 +743,7 @@ where
         self.marked = marked;
         self.marked.clear();
         self.adopt_all(topo);
+        Ok(())
     }
 
     // ----- the main loop -----
@@ -747,7 +766,7 @@ where
         stop: Option<&AtomicBool>,
     ) -> Result<bool> {
         if reuse && self.solves > 0 {
-            self.reuse_init(topo);
+            self.reuse_init(topo)?;
         } else {
             self.push_short_paths(topo)?;
             self.fresh_init();
