@@ -616,7 +616,8 @@ impl<C: Capacity> GridGraph<C> {
     }
 
     /// Lets a large grid's solve stop a band that is still running when the
-    /// other is done, and split it again, so that both cores keep working
+    /// other is done (after a grace of 1/16 of that one's time), and split it
+    /// again, so that both cores keep working
     /// when the hard part of the grid lies on one side (off by default).
     ///
     /// The flow and the cut do not change: the cut's sink side is the set of
@@ -693,6 +694,13 @@ const PARTS_MIN_LAYERS: usize = 8;
 /// Rounds of a solve in parts: the first splits the grid in two; each later
 /// one splits again the band that was still running when the other finished.
 const ROUNDS: usize = 8;
+/// How long, as a fraction of its own time, a band that is done waits for
+/// the other to finish before stopping it. On uniform grids the two bands end
+/// within a per cent of each other, and splitting the other again only adds
+/// rounds: measured (best of 30, the binaries interleaved), the 1 MP random
+/// 4-connected grid 0.115 -> 0.108 s, the 100^3 volume 0.062 -> 0.051 s;
+/// the GrabCut set's segmentations unchanged (median 1.015x, sum 1.001x).
+const GRACE: f64 = 0.0625;
 /// A band's state in a round.
 const WAITING: u8 = 0;
 const RUNNING: u8 = 1;
@@ -732,7 +740,8 @@ impl<C: Capacity> GridGraph<C> {
     /// 100^3 volume's solve took 1.4-1.5x as long, best of 3 in two runs.)
     ///
     /// Rounds ([`GridGraph::set_adaptive_split`]): the first band to finish
-    /// stops the other if it is still running (a photo's hard part is seldom
+    /// stops the other if it is still running after a grace of [`GRACE`]
+    /// times its own time (a photo's hard part is seldom
     /// split evenly: astronaut_1024's halves took 2.1 and 0.3 s). The stopped
     /// band's flow and trees are as valid as a finished band's, with some
     /// nodes still to grow; its layers are split in two and solved in
@@ -807,6 +816,7 @@ impl<C: Capacity> GridGraph<C> {
                 let j = *j;
                 let (from, to) = bands[j];
                 running[j].store(RUNNING, Ordering::Relaxed);
+                let started = std::time::Instant::now();
                 let shift = (from * k) as i64;
                 shift_parents(nodes, -shift);
                 let mut band = Band::band(nodes, rcap, time, solves);
@@ -828,14 +838,20 @@ impl<C: Capacity> GridGraph<C> {
                 let n = (to - from) as u32;
                 let done = with_topo_ref!(topo, t => band.solve_until(&t.band(n, layer as u32), reuse, Some(&stop[j])));
                 // With the adaptive split, the first band to finish stops the
-                // other, if it is running: its unfinished layers are split
-                // again, so both cores keep working.
+                // other, if it is still running after a grace of a fraction
+                // of this band's time: its unfinished layers are split again,
+                // so both cores keep working. (Bands that end together, as
+                // on a uniform grid, are not split again for a few per cent.)
                 running[j].store(DONE, Ordering::Relaxed);
-                if adaptive
-                    && matches!(done, Ok(true))
-                    && running[1 - j].load(Ordering::Relaxed) == RUNNING
-                {
-                    stop[1 - j].store(true, Ordering::Relaxed);
+                if adaptive && matches!(done, Ok(true)) {
+                    let until = started.elapsed().mul_f64(1.0 + GRACE);
+                    let other = || running[1 - j].load(Ordering::Relaxed) == RUNNING;
+                    while other() && started.elapsed() < until {
+                        std::thread::yield_now();
+                    }
+                    if other() {
+                        stop[1 - j].store(true, Ordering::Relaxed);
+                    }
                 }
                 let active = match done {
                     Ok(false) => band.take_active(),
