@@ -566,9 +566,9 @@ where
     /// create. Each node with source residual takes its one-arc paths first,
     /// then its two-arc ones.
     ///
-    /// On the 1 MP random 4-connected grid, the two-arc paths halved the
-    /// augmentations BK is left with (290 k to 144 k per band: every path of
-    /// two arcs was gone) and its orphans (318 k to 183 k).
+    /// On the 1 MP random 4-connected grid, the two-arc paths cut the
+    /// augmentations BK is left with from 290 k to 166 k per band, and its
+    /// orphans from 318 k to 202 k.
     fn push_short_paths<T: Topology>(&mut self, topo: &T) -> Result<()> {
         for i in 0..self.nodes() as u32 {
             self.push_short_paths_from(topo, i, |_| true)?;
