@@ -560,15 +560,15 @@ where
 
     /// Saturates the augmenting paths of one and two arcs, source -> i -> j
     /// -> sink and source -> i -> j -> k -> sink through a free `j`, in one
-    /// pass over the nodes before the trees are grown: they are the most
-    /// common augmenting paths in vision graphs, and pushing them directly
-    /// spares BK the tree growth and the orphans their saturation would
-    /// create. Each node with source residual takes its one-arc paths first,
-    /// then its two-arc ones.
+    /// pass over the nodes before the trees are grown: pushing them directly
+    /// spares BK the tree growth that would find them and the orphans their
+    /// saturation would create. Each node with source residual takes its
+    /// one-arc paths first, then its two-arc ones.
     ///
-    /// On the 1 MP random 4-connected grid, the two-arc paths cut the
-    /// augmentations BK is left with from 290 k to 166 k per band, and its
-    /// orphans from 318 k to 202 k.
+    /// On the 1 MP random 4-connected grid, after the one-arc paths, 44 % of
+    /// BK's augmentations per band were of two arcs (127 k of 290 k); with
+    /// them pushed too, BK was left with 166 k augmentations and 202 k
+    /// orphans instead of 318 k.
     fn push_short_paths<T: Topology>(&mut self, topo: &T) -> Result<()> {
         for i in 0..self.nodes() as u32 {
             self.push_short_paths_from(topo, i, |_| true)?;
@@ -595,11 +595,12 @@ where
             }
         }
         for a in topo.arcs_within(i) {
-            let nj = &self.nodes[topo.head(a) as usize];
+            let j = topo.head(a);
+            let nj = &self.nodes[j as usize];
             if self.rcap[a as usize] <= C::ZERO || nj.tr != C::ZERO || !usable(nj) {
                 continue;
             }
-            for b in topo.arcs_within(topo.head(a)) {
+            for b in topo.arcs_within(j) {
                 let nk = &self.nodes[topo.head(b) as usize];
                 if nk.tr >= C::ZERO || !usable(nk) {
                     continue;

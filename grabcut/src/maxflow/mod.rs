@@ -17,8 +17,8 @@
 //! * Before growing its trees, a solve pushes the shortest augmenting paths
 //!   directly, source -> i -> j -> sink and source -> i -> j -> k -> sink
 //!   through a free `j` (a reused solve: among the changed nodes only):
-//!   in vision graphs they carry much of the flow, and BK would find each by
-//!   growing trees and then repair the trees its saturation breaks.
+//!   BK would find each by growing trees, and then repair the trees its
+//!   saturation breaks.
 //! * The cut: [`MaxFlow::segment`] gives each node's side. Nodes that neither tree
 //!   reached are on the source side (as BK's default).
 //!
