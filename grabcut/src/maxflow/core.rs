@@ -78,6 +78,29 @@ pub(crate) trait Topology {
     fn leaves(&self, _a: u32) -> bool {
         false
     }
+    /// What a tree node keeps of its tree arc: `up` is the arc from the node
+    /// to its parent, `down` the reverse one. Explicit arcs keep `up` (its
+    /// head is one load away); grids keep `down`, whose tail is a division
+    /// by the arcs per node away ([`Topology::parent_of`]), where the head of
+    /// `up` needs a table of offsets. Augmentation and adoption walk tree
+    /// paths one parent at a time, each step waiting on the last: on the
+    /// GrabCut graphs (paths of about 60 arcs on coffee) this took the solve
+    /// to 0.77-0.89x (best of 5, the binaries interleaved), the random grids
+    /// and the volume unchanged.
+    #[inline]
+    fn link(&self, up: u32, _down: u32) -> u32 {
+        up
+    }
+    /// The parent of `child`, from its [`Topology::link`].
+    #[inline]
+    fn parent_of(&self, _child: u32, link: u32) -> u32 {
+        self.head(link)
+    }
+    /// The arcs `(up, down)` of `child`'s [`Topology::link`].
+    #[inline]
+    fn link_arcs(&self, _child: u32, link: u32) -> (u32, u32) {
+        (link, self.sister(link))
+    }
     /// The arcs of node `i` among the nodes being solved: all of them, but
     /// those of a border node that leave them.
     #[inline]
@@ -94,7 +117,8 @@ pub(crate) trait Topology {
 /// of 20-byte ones (a u32 stamp and a u16 distance).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Node<C> {
-    /// The arc to the parent, or `NONE`, `TERMINAL`, `ORPHAN`.
+    /// The tree arc as the topology keeps it ([`Topology::link`]), or `NONE`,
+    /// `TERMINAL`, `ORPHAN`.
     parent: u32,
     /// Active-list link: `NONE` = not queued; the last node links to itself.
     next: u32,
@@ -264,8 +288,8 @@ impl<C: Capacity> Core<C> {
 impl<'a, C: Capacity> Band<'a, C> {
     /// A band of a solve in parts: a core over `nodes` and their arcs'
     /// residuals `rcap`, slices of a solved (or fresh) core's arrays, with
-    /// that core's clock and solve count. Its nodes' tree arcs must already
-    /// be numbered from the band's first arc ([`Core::shift_parents`]); its
+    /// that core's clock and solve count. Its nodes' tree links must already
+    /// be numbered from the band's first arc ([`shift_parents`]); its
     /// flow starts at zero.
     pub(crate) fn band(
         nodes: &'a mut [Node<C>],
@@ -446,8 +470,9 @@ where
 
     // ----- solving in parts (grids) -----
 
-    /// The arc to node `i`'s parent, if it has a node for a parent.
-    pub(crate) fn parent_arc(&self, i: u32) -> Option<u32> {
+    /// Node `i`'s [`Topology::link`] to its parent, if it has a node for a
+    /// parent.
+    pub(crate) fn parent_link(&self, i: u32) -> Option<u32> {
         let p = self.nodes[i as usize].parent;
         (p < ORPHAN).then_some(p)
     }
@@ -716,7 +741,7 @@ where
                         continue;
                     }
                     let pj = self.nodes[ju].parent;
-                    if pj == topo.sister(a) {
+                    if pj == topo.link(topo.sister(a), a) {
                         self.nodes[ju].parent = ORPHAN;
                         self.orphans.push_back(j);
                     }
@@ -873,7 +898,7 @@ where
                 if nj.parent == NONE || nj.ts == time || (nj.flags & IS_SINK != 0) != sink {
                     continue;
                 }
-                nj.parent = s;
+                nj.parent = topo.link(s, a);
                 nj.ts = time;
                 nj.dist = d;
                 queue.push(j);
@@ -932,7 +957,7 @@ where
             let ju = j as usize;
             if self.nodes[ju].parent == NONE {
                 self.set_sink(j, sink);
-                self.nodes[ju].parent = s;
+                self.nodes[ju].parent = topo.link(s, a);
                 self.nodes[ju].ts = ts_i;
                 self.nodes[ju].dist = dist_i.saturating_add(1);
                 self.set_active(j);
@@ -940,7 +965,7 @@ where
                 return if sink { s } else { a };
             } else if self.nodes[ju].ts <= ts_i && self.nodes[ju].dist > dist_i {
                 // Heuristic: a shorter path to the terminal through i.
-                self.nodes[ju].parent = s;
+                self.nodes[ju].parent = topo.link(s, a);
                 self.nodes[ju].ts = ts_i;
                 self.nodes[ju].dist = dist_i.saturating_add(1);
             }
@@ -959,17 +984,17 @@ where
         let mut b = self.rcap[middle as usize];
         let mut i = topo.head(mid_s);
         loop {
-            let a = self.nodes[i as usize].parent;
-            if a == TERMINAL {
+            let l = self.nodes[i as usize].parent;
+            if l == TERMINAL {
                 break;
             }
-            let s = topo.sister(a);
+            let (a, s) = topo.link_arcs(i, l);
             let r = self.rcap[s as usize];
             if r < b {
                 b = r;
             }
             self.path.push((i, a, s));
-            i = topo.head(a);
+            i = topo.parent_of(i, l);
         }
         let source_root = i;
         if self.nodes[i as usize].tr < b {
@@ -978,16 +1003,17 @@ where
         let sink_start = self.path.len();
         let mut i = topo.head(middle);
         loop {
-            let a = self.nodes[i as usize].parent;
-            if a == TERMINAL {
+            let l = self.nodes[i as usize].parent;
+            if l == TERMINAL {
                 break;
             }
+            let (a, s) = topo.link_arcs(i, l);
             let r = self.rcap[a as usize];
             if r < b {
                 b = r;
             }
-            self.path.push((i, a, topo.sister(a)));
-            i = topo.head(a);
+            self.path.push((i, a, s));
+            i = topo.parent_of(i, l);
         }
         let sink_root = i;
         let sink_res = self.nodes[i as usize].tr.neg();
@@ -1087,11 +1113,11 @@ where
                 if a == ORPHAN {
                     break false;
                 }
-                j = topo.head(a);
+                j = topo.parent_of(j, a);
             };
             if valid {
                 if d < best_d {
-                    best = a0;
+                    best = topo.link(a0, topo.sister(a0));
                     best_d = d;
                 }
                 // Stamp the path with its distances.
@@ -1100,7 +1126,7 @@ where
                     self.nodes[j as usize].ts = time;
                     self.nodes[j as usize].dist = d.min(u32::from(u8::MAX)) as u8;
                     d -= 1;
-                    j = topo.head(self.nodes[j as usize].parent);
+                    j = topo.parent_of(j, self.nodes[j as usize].parent);
                 }
                 if best_d == 1 {
                     // A root: no parent is nearer, and a later one at the
@@ -1132,21 +1158,31 @@ where
             if open > C::ZERO {
                 self.set_active(j);
             }
-            if pj != TERMINAL && pj != ORPHAN && topo.head(pj) == i {
+            if pj != TERMINAL && pj != ORPHAN && topo.parent_of(j, pj) == i {
                 self.set_orphan_rear(j);
             }
         }
     }
 }
 
-/// Renumbers the tree arcs of `nodes` by `by` arcs (`-lo * k` into a band
-/// starting at node `lo`, `+lo * k` back): a node's tree arc is its own, so in
-/// a band it is the band's.
+/// Renumbers the tree links of `nodes` by `by` arcs (`-lo * k` into a band
+/// starting at node `lo`, `+lo * k` back). A grid node's link is an arc of its
+/// parent, so it is the band's arc only if the parent is in the band: the
+/// nodes whose parent is not must be [`detach`]ed first.
 pub(crate) fn shift_parents<C: Capacity>(nodes: &mut [Node<C>], by: i64) {
     if by != 0 {
         for n in nodes.iter_mut().filter(|n| n.parent < ORPHAN) {
             n.parent = (i64::from(n.parent) + by) as u32;
         }
+    }
+}
+
+/// Makes node `i` of `nodes` an orphan, forgetting its link (its parent is
+/// not among `nodes`; the node must be marked, so that it is repaired).
+pub(crate) fn detach<C: Capacity>(nodes: &mut [Node<C>], i: u32) {
+    let n = &mut nodes[i as usize];
+    if n.parent < ORPHAN {
+        n.parent = ORPHAN;
     }
 }
 

@@ -25,7 +25,7 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 use super::capacity::Capacity;
-use super::core::{Band, Core, MAX_INDEX, Topology, shift_parents};
+use super::core::{Band, Core, MAX_INDEX, Topology, detach, shift_parents};
 use super::{MaxFlow, NodeId, Segment, check_edge_pair, split_residual};
 use crate::error::{Error, Result};
 
@@ -99,6 +99,21 @@ impl<const K: usize> Topology for GridTopology<K> {
         let k = K as u32;
         self.head(a) * k + ((a % k) ^ 1)
     }
+    // A node keeps the arc from its parent: the parent is that arc's tail,
+    // `link / K`, with no table lookup on the walks up the trees.
+    #[inline]
+    fn link(&self, _up: u32, down: u32) -> u32 {
+        down
+    }
+    #[inline]
+    fn parent_of(&self, _child: u32, link: u32) -> u32 {
+        link / K as u32
+    }
+    #[inline]
+    fn link_arcs(&self, child: u32, link: u32) -> (u32, u32) {
+        let k = K as u32;
+        (child * k + ((link % k) ^ 1), link)
+    }
 }
 
 impl<const K: usize> GridTopology<K> {
@@ -136,6 +151,18 @@ impl<const K: usize> Topology for BandTopology<K> {
     #[inline]
     fn sister(&self, a: u32) -> u32 {
         self.grid.sister(a)
+    }
+    #[inline]
+    fn link(&self, up: u32, down: u32) -> u32 {
+        self.grid.link(up, down)
+    }
+    #[inline]
+    fn parent_of(&self, child: u32, link: u32) -> u32 {
+        self.grid.parent_of(child, link)
+    }
+    #[inline]
+    fn link_arcs(&self, child: u32, link: u32) -> (u32, u32) {
+        self.grid.link_arcs(child, link)
     }
     #[inline]
     fn is_border(&self, i: u32) -> bool {
@@ -784,10 +811,9 @@ impl<C: Capacity> GridGraph<C> {
                 if reuse {
                     let outside = |h: u32| (h as usize) < from || (h as usize) >= to;
                     for i in border_nodes(from, to, layer) {
-                        let crosses = self
-                            .core
-                            .parent_arc(i as u32)
-                            .is_some_and(|a| outside(with_topo!(self, t => t.head(a))));
+                        let crosses = self.core.parent_link(i as u32).is_some_and(|l| {
+                            outside(with_topo!(self, t => t.parent_of(i as u32, l)))
+                        });
                         if crosses {
                             crossing.push(i as u32);
                         }
@@ -818,9 +844,12 @@ impl<C: Capacity> GridGraph<C> {
                 running[j].store(RUNNING, Ordering::Relaxed);
                 let started = std::time::Instant::now();
                 let shift = (from * k) as i64;
+                let (marked, crossing, pending) = &shares[j];
+                for &i in crossing {
+                    detach(nodes, i - from as u32);
+                }
                 shift_parents(nodes, -shift);
                 let mut band = Band::band(nodes, rcap, time, solves);
-                let (marked, crossing, pending) = &shares[j];
                 let local = |i: u32| i - from as u32;
                 for &i in marked {
                     band.keep_mark(local(i));
