@@ -162,7 +162,7 @@ impl<C: Capacity> Node<C> {
         solved: bool,
     ) -> Result<bool> {
         let (new_tr, m) = terminal_sum(self.tr, source, sink)?;
-        *flow = C::flow_add(*flow, m).ok_or(flow_overflow::<C>())?;
+        *flow = C::flow_add(*flow, m).ok_or_else(flow_overflow::<C>)?;
         self.tr = new_tr;
         let mark = solved && self.terminal_change_matters(new_tr) && self.flags & MARKED == 0;
         if mark {
@@ -403,7 +403,7 @@ where
     /// # Errors
     /// [`Error::Overflow`] if the total flow does not fit.
     pub(crate) fn add_terminal_changes(&mut self, flow: C::Flow, marks: Vec<u32>) -> Result<()> {
-        self.flow = C::flow_sum(self.flow, flow).ok_or(flow_overflow::<C>())?;
+        self.flow = C::flow_sum(self.flow, flow).ok_or_else(flow_overflow::<C>)?;
         self.marked.extend(marks);
         Ok(())
     }
@@ -462,10 +462,7 @@ where
         *r_uv = C::ZERO;
         self.add_terminal(u, C::ZERO, d.neg())?;
         self.add_terminal(v, d.neg(), C::ZERO)?;
-        self.flow = C::flow_add(self.flow, d).ok_or(Error::Overflow {
-            what: "the flow",
-            ty: std::any::type_name::<C>(),
-        })?;
+        self.flow = C::flow_add(self.flow, d).ok_or_else(flow_overflow::<C>)?;
         Ok(())
     }
 
@@ -497,7 +494,7 @@ where
     pub(crate) fn take_band(&mut self, (flow, time, reroots): (C::Flow, u16, u64)) -> Result<()> {
         self.reroots += reroots;
         self.time = self.time.max(time);
-        self.flow = C::flow_sum(self.flow, flow).ok_or(flow_overflow::<C>())?;
+        self.flow = C::flow_sum(self.flow, flow).ok_or_else(flow_overflow::<C>)?;
         Ok(())
     }
 
@@ -667,7 +664,7 @@ where
         }
         self.nodes[i as usize].tr = ti.sub(b);
         self.nodes[k as usize].tr = tk.add(b);
-        self.flow = C::flow_add(self.flow, b).ok_or(flow_overflow::<C>())?;
+        self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
         Ok(self.nodes[i as usize].tr <= C::ZERO)
     }
 
@@ -1049,10 +1046,7 @@ where
         if self.nodes[sink_root as usize].tr >= C::ZERO {
             self.set_orphan_front(sink_root);
         }
-        self.flow = C::flow_add(self.flow, b).ok_or(Error::Overflow {
-            what: "the flow",
-            ty: std::any::type_name::<C>(),
-        })?;
+        self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
         Ok(())
     }
 

@@ -845,12 +845,12 @@ impl<C: Capacity> GridGraph<C> {
                 let started = std::time::Instant::now();
                 let shift = (from * k) as i64;
                 let (marked, crossing, pending) = &shares[j];
+                let local = |i: u32| i - from as u32;
                 for &i in crossing {
-                    detach(nodes, i - from as u32);
+                    detach(nodes, local(i));
                 }
                 shift_parents(nodes, -shift);
                 let mut band = Band::band(nodes, rcap, time, solves);
-                let local = |i: u32| i - from as u32;
                 for &i in marked {
                     band.keep_mark(local(i));
                 }
