@@ -85,9 +85,10 @@ pub(crate) trait Topology {
     /// `up` needs a table of offsets. Augmentation and adoption walk tree
     /// paths one parent at a time, each step waiting on the last: on the
     /// GrabCut graphs (paths of about 60 arcs on coffee) this took the solve
-    /// to 0.77-0.89x (best of 5, the binaries interleaved); the random
-    /// 4-connected grid and the volume were within the noise (0.98-1.03x),
-    /// the 8-connected grid 0.93-0.94x.
+    /// to 0.77-0.89x (best of 5, the binaries interleaved); in reruns the
+    /// random 4-connected grid and the volume took 0.98-1.03x, the
+    /// 8-connected grid 0.93-0.94x (their first runs: 1.11x on the
+    /// 8-connected grid, 1.24x on the volume, not seen again).
     #[inline]
     fn link(&self, up: u32, _down: u32) -> u32 {
         up
