@@ -337,7 +337,7 @@ where
 
     #[inline]
     fn is_sink(&self, i: u32) -> bool {
-        self.nodes[i as usize].flags & IS_SINK != 0
+        is_sink(&self.nodes, i)
     }
 
     #[inline]
@@ -527,16 +527,7 @@ where
 
     #[inline]
     fn set_active(&mut self, i: u32) {
-        if self.nodes[i as usize].next == NONE {
-            let (first, last) = &mut self.queue[1];
-            if *last != NONE {
-                self.nodes[*last as usize].next = i;
-            } else {
-                *first = i;
-            }
-            *last = i;
-            self.nodes[i as usize].next = i;
-        }
+        push_active(&mut self.nodes, &mut self.queue, i);
     }
 
     fn next_active(&mut self) -> Option<u32> {
@@ -977,188 +968,248 @@ where
     /// `path`; the update then runs over that list, whose steps do not depend on
     /// one another (a second walk would chase the parents again).
     fn augment<T: Topology>(&mut self, topo: &T, middle: u32) -> Result<()> {
-        let mid_s = topo.sister(middle);
-        self.path.clear();
-        // 1. Bottleneck, and the path: (node, its tree arc, the arc's sister).
-        let mut b = self.rcap[middle as usize];
-        let mut i = topo.head(mid_s);
-        loop {
-            let l = self.nodes[i as usize].parent;
-            if l == TERMINAL {
-                break;
-            }
-            let (a, s) = topo.link_arcs(i, l);
-            let r = self.rcap[s as usize];
-            if r < b {
-                b = r;
-            }
-            self.path.push((i, a, s));
-            i = topo.parent_of(i, l);
-        }
-        let source_root = i;
-        if self.nodes[i as usize].tr < b {
-            b = self.nodes[i as usize].tr;
-        }
-        let sink_start = self.path.len();
-        let mut i = topo.head(middle);
-        loop {
-            let l = self.nodes[i as usize].parent;
-            if l == TERMINAL {
-                break;
-            }
-            let (a, s) = topo.link_arcs(i, l);
-            let r = self.rcap[a as usize];
-            if r < b {
-                b = r;
-            }
-            self.path.push((i, a, s));
-            i = topo.parent_of(i, l);
-        }
-        let sink_root = i;
-        let sink_res = self.nodes[i as usize].tr.neg();
-        if sink_res < b {
-            b = sink_res;
-        }
-        // 2. Augmentation. Arc pair sums were checked when set, so these cannot
-        // overflow. A node whose arc towards its terminal saturates is orphaned.
-        self.rcap[mid_s as usize] = self.rcap[mid_s as usize].add(b);
-        self.rcap[middle as usize] = self.rcap[middle as usize].sub(b);
-        for q in 0..sink_start {
-            let (i, a, s) = self.path[q];
-            self.rcap[a as usize] = self.rcap[a as usize].add(b);
-            self.rcap[s as usize] = self.rcap[s as usize].sub(b);
-            if self.rcap[s as usize] <= C::ZERO {
-                self.set_orphan_front(i);
-            }
-        }
-        self.nodes[source_root as usize].tr = self.nodes[source_root as usize].tr.sub(b);
-        if self.nodes[source_root as usize].tr <= C::ZERO {
-            self.set_orphan_front(source_root);
-        }
-        for q in sink_start..self.path.len() {
-            let (i, a, s) = self.path[q];
-            self.rcap[s as usize] = self.rcap[s as usize].add(b);
-            self.rcap[a as usize] = self.rcap[a as usize].sub(b);
-            if self.rcap[a as usize] <= C::ZERO {
-                self.set_orphan_front(i);
-            }
-        }
-        self.nodes[sink_root as usize].tr = self.nodes[sink_root as usize].tr.add(b);
-        if self.nodes[sink_root as usize].tr >= C::ZERO {
-            self.set_orphan_front(sink_root);
-        }
+        let b = augment_path(
+            topo,
+            &mut self.nodes,
+            &mut self.rcap,
+            &mut self.path,
+            &mut self.orphans,
+            middle,
+        );
         self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
         Ok(())
     }
 
-    #[inline]
-    fn set_orphan_front(&mut self, i: u32) {
-        self.nodes[i as usize].parent = ORPHAN;
-        self.orphans.push_front(i);
-    }
-
-    #[inline]
-    fn set_orphan_rear(&mut self, i: u32) {
-        self.nodes[i as usize].parent = ORPHAN;
-        self.orphans.push_back(i);
-    }
-
     fn adopt_all<T: Topology>(&mut self, topo: &T) {
+        let (nodes, rcap) = (&mut *self.nodes, &*self.rcap);
         while let Some(i) = self.orphans.pop_front() {
-            self.process_orphan(topo, i);
+            process_orphan(
+                topo,
+                nodes,
+                rcap,
+                &mut self.queue,
+                &mut self.orphans,
+                self.time,
+                i,
+            );
         }
     }
+}
 
-    /// Finds a new parent for orphan `i` in its own tree (the closest valid one),
-    /// or frees it and orphans its children.
-    fn process_orphan<T: Topology>(&mut self, topo: &T, i: u32) {
-        let sink = self.is_sink(i);
-        let time = self.time;
-        let mut best = NONE;
-        let mut best_d = u32::MAX;
-        for a0 in topo.arcs_within(i) {
-            // The residual from the candidate parent j towards i (S) or from i to j (T).
-            let open = if sink {
-                self.rcap[a0 as usize]
-            } else {
-                self.rcap[topo.sister(a0) as usize]
-            };
-            if open <= C::ZERO {
-                continue;
-            }
-            let j0 = topo.head(a0);
-            if self.is_sink(j0) != sink || self.nodes[j0 as usize].parent == NONE {
-                continue;
-            }
-            // Walk up from j0 to a terminal or a node stamped in this round.
-            let mut j = j0;
-            let mut d = 0u32;
-            let valid = loop {
-                let ju = j as usize;
-                if self.nodes[ju].ts == time {
-                    d = d.saturating_add(u32::from(self.nodes[ju].dist));
-                    break true;
-                }
-                let a = self.nodes[ju].parent;
-                d = d.saturating_add(1);
-                if a == TERMINAL {
-                    self.nodes[ju].ts = time;
-                    self.nodes[ju].dist = 1;
-                    break true;
-                }
-                if a == ORPHAN {
-                    break false;
-                }
-                j = topo.parent_of(j, a);
-            };
-            if valid {
-                if d < best_d {
-                    best = topo.link(a0, topo.sister(a0));
-                    best_d = d;
-                }
-                // Stamp the path with its distances.
-                let mut j = j0;
-                while self.nodes[j as usize].ts != time {
-                    self.nodes[j as usize].ts = time;
-                    self.nodes[j as usize].dist = d.min(u32::from(u8::MAX)) as u8;
-                    d -= 1;
-                    j = topo.parent_of(j, self.nodes[j as usize].parent);
-                }
-                if best_d == 1 {
-                    // A root: no parent is nearer, and a later one at the
-                    // same distance would not be taken.
-                    break;
-                }
-            }
+/// Finds a new parent for orphan `i` in its own tree (the closest valid one),
+/// or frees it and orphans its children.
+///
+/// A function of the arrays it touches, passed apart (see [`augment_path`]).
+#[inline(always)]
+fn process_orphan<C: Capacity, T: Topology>(
+    topo: &T,
+    nodes: &mut [Node<C>],
+    rcap: &[C],
+    queue: &mut [(u32, u32); 2],
+    orphans: &mut VecDeque<u32>,
+    time: u16,
+    i: u32,
+) {
+    let sink = is_sink(nodes, i);
+    let mut best = NONE;
+    let mut best_d = u32::MAX;
+    for a0 in topo.arcs_within(i) {
+        // The residual from the candidate parent j towards i (S) or from i to j (T).
+        let open = if sink {
+            rcap[a0 as usize]
+        } else {
+            rcap[topo.sister(a0) as usize]
+        };
+        if open <= C::ZERO {
+            continue;
         }
-        let iu = i as usize;
-        if best != NONE {
-            self.nodes[iu].parent = best;
-            self.nodes[iu].ts = time;
-            self.nodes[iu].dist = best_d.saturating_add(1).min(u32::from(u8::MAX)) as u8;
-            return;
+        let j0 = topo.head(a0);
+        if is_sink(nodes, j0) != sink || nodes[j0 as usize].parent == NONE {
+            continue;
         }
-        self.nodes[iu].parent = NONE;
-        for a0 in topo.arcs_within(i) {
-            let j = topo.head(a0);
+        // Walk up from j0 to a terminal or a node stamped in this round.
+        let mut j = j0;
+        let mut d = 0u32;
+        let valid = loop {
             let ju = j as usize;
-            let pj = self.nodes[ju].parent;
-            if self.is_sink(j) != sink || pj == NONE {
-                continue;
+            if nodes[ju].ts == time {
+                d = d.saturating_add(u32::from(nodes[ju].dist));
+                break true;
             }
-            let open = if sink {
-                self.rcap[a0 as usize]
-            } else {
-                self.rcap[topo.sister(a0) as usize]
-            };
-            if open > C::ZERO {
-                self.set_active(j);
+            let a = nodes[ju].parent;
+            d = d.saturating_add(1);
+            if a == TERMINAL {
+                nodes[ju].ts = time;
+                nodes[ju].dist = 1;
+                break true;
             }
-            if pj != TERMINAL && pj != ORPHAN && topo.parent_of(j, pj) == i {
-                self.set_orphan_rear(j);
+            if a == ORPHAN {
+                break false;
+            }
+            j = topo.parent_of(j, a);
+        };
+        if valid {
+            if d < best_d {
+                best = topo.link(a0, topo.sister(a0));
+                best_d = d;
+            }
+            // Stamp the path with its distances.
+            let mut j = j0;
+            while nodes[j as usize].ts != time {
+                nodes[j as usize].ts = time;
+                nodes[j as usize].dist = d.min(u32::from(u8::MAX)) as u8;
+                d -= 1;
+                j = topo.parent_of(j, nodes[j as usize].parent);
+            }
+            if best_d == 1 {
+                // A root: no parent is nearer, and a later one at the
+                // same distance would not be taken.
+                break;
             }
         }
     }
+    let iu = i as usize;
+    if best != NONE {
+        nodes[iu].parent = best;
+        nodes[iu].ts = time;
+        nodes[iu].dist = best_d.saturating_add(1).min(u32::from(u8::MAX)) as u8;
+        return;
+    }
+    nodes[iu].parent = NONE;
+    for a0 in topo.arcs_within(i) {
+        let j = topo.head(a0);
+        let ju = j as usize;
+        let pj = nodes[ju].parent;
+        if is_sink(nodes, j) != sink || pj == NONE {
+            continue;
+        }
+        let open = if sink {
+            rcap[a0 as usize]
+        } else {
+            rcap[topo.sister(a0) as usize]
+        };
+        if open > C::ZERO {
+            push_active(nodes, queue, j);
+        }
+        if pj != TERMINAL && pj != ORPHAN && topo.parent_of(j, pj) == i {
+            orphan_rear(nodes, orphans, j);
+        }
+    }
+}
+
+#[inline(always)]
+fn is_sink<C>(nodes: &[Node<C>], i: u32) -> bool {
+    nodes[i as usize].flags & IS_SINK != 0
+}
+
+/// Queues node `i` at the end of the active list, unless it is queued.
+#[inline(always)]
+fn push_active<C>(nodes: &mut [Node<C>], queue: &mut [(u32, u32); 2], i: u32) {
+    if nodes[i as usize].next == NONE {
+        let (first, last) = &mut queue[1];
+        if *last != NONE {
+            nodes[*last as usize].next = i;
+        } else {
+            *first = i;
+        }
+        *last = i;
+        nodes[i as usize].next = i;
+    }
+}
+
+#[inline(always)]
+fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
+    nodes[i as usize].parent = ORPHAN;
+    orphans.push_back(i);
+}
+
+/// [`Core::augment`] over the arrays it touches, passed apart so that the
+/// compiler knows that writing one does not move another: the arrays' bases
+/// then stay in registers along the path. Returns the bottleneck.
+#[inline(always)]
+fn augment_path<C: Capacity, T: Topology>(
+    topo: &T,
+    nodes: &mut [Node<C>],
+    rcap: &mut [C],
+    path: &mut Vec<(u32, u32, u32)>,
+    orphans: &mut VecDeque<u32>,
+    middle: u32,
+) -> C {
+    let mid_s = topo.sister(middle);
+    path.clear();
+    // 1. Bottleneck, and the path: (node, its tree arc, the arc's sister).
+    let mut b = rcap[middle as usize];
+    let mut i = topo.head(mid_s);
+    loop {
+        let l = nodes[i as usize].parent;
+        if l == TERMINAL {
+            break;
+        }
+        let (a, s) = topo.link_arcs(i, l);
+        let r = rcap[s as usize];
+        if r < b {
+            b = r;
+        }
+        path.push((i, a, s));
+        i = topo.parent_of(i, l);
+    }
+    let source_root = i;
+    if nodes[i as usize].tr < b {
+        b = nodes[i as usize].tr;
+    }
+    let sink_start = path.len();
+    let mut i = topo.head(middle);
+    loop {
+        let l = nodes[i as usize].parent;
+        if l == TERMINAL {
+            break;
+        }
+        let (a, s) = topo.link_arcs(i, l);
+        let r = rcap[a as usize];
+        if r < b {
+            b = r;
+        }
+        path.push((i, a, s));
+        i = topo.parent_of(i, l);
+    }
+    let sink_root = i;
+    let sink_res = nodes[i as usize].tr.neg();
+    if sink_res < b {
+        b = sink_res;
+    }
+    // 2. Augmentation. Arc pair sums were checked when set, so these cannot
+    // overflow. A node whose arc towards its terminal saturates is orphaned.
+    rcap[mid_s as usize] = rcap[mid_s as usize].add(b);
+    rcap[middle as usize] = rcap[middle as usize].sub(b);
+    for &(i, a, s) in &path[..sink_start] {
+        rcap[a as usize] = rcap[a as usize].add(b);
+        rcap[s as usize] = rcap[s as usize].sub(b);
+        if rcap[s as usize] <= C::ZERO {
+            orphan_front(nodes, orphans, i);
+        }
+    }
+    nodes[source_root as usize].tr = nodes[source_root as usize].tr.sub(b);
+    if nodes[source_root as usize].tr <= C::ZERO {
+        orphan_front(nodes, orphans, source_root);
+    }
+    for &(i, a, s) in &path[sink_start..] {
+        rcap[s as usize] = rcap[s as usize].add(b);
+        rcap[a as usize] = rcap[a as usize].sub(b);
+        if rcap[a as usize] <= C::ZERO {
+            orphan_front(nodes, orphans, i);
+        }
+    }
+    nodes[sink_root as usize].tr = nodes[sink_root as usize].tr.add(b);
+    if nodes[sink_root as usize].tr >= C::ZERO {
+        orphan_front(nodes, orphans, sink_root);
+    }
+    b
+}
+
+#[inline(always)]
+fn orphan_front<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
+    nodes[i as usize].parent = ORPHAN;
+    orphans.push_front(i);
 }
 
 /// Renumbers the tree links of `nodes` by `by` arcs (`-lo * k` into a band
