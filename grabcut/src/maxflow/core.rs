@@ -600,64 +600,11 @@ where
         i: u32,
         usable: impl Fn(&Node<C>) -> bool,
     ) -> Result<()> {
-        if self.nodes[i as usize].tr <= C::ZERO {
-            return Ok(());
-        }
-        for a in topo.arcs_within(i) {
-            let nj = &self.nodes[topo.head(a) as usize];
-            if nj.tr < C::ZERO && usable(nj) && self.push_path(topo, i, &[a])? {
-                return Ok(());
-            }
-        }
-        for a in topo.arcs_within(i) {
-            let j = topo.head(a);
-            let nj = &self.nodes[j as usize];
-            if self.rcap[a as usize] <= C::ZERO || nj.tr != C::ZERO || !usable(nj) {
-                continue;
-            }
-            for b in topo.arcs_within(j) {
-                let nk = &self.nodes[topo.head(b) as usize];
-                if nk.tr >= C::ZERO || !usable(nk) {
-                    continue;
-                }
-                if self.push_path(topo, i, &[a, b])? {
-                    return Ok(());
-                }
-                if self.rcap[a as usize] <= C::ZERO {
-                    break;
-                }
-            }
+        let pushed = push_short_paths_from(topo, &mut self.nodes, &mut self.rcap, i, usable);
+        if pushed != C::ZERO {
+            self.flow = C::flow_add(self.flow, pushed).ok_or_else(flow_overflow::<C>)?;
         }
         Ok(())
-    }
-
-    /// Pushes the bottleneck of the path from the source through `i` and the
-    /// `arcs` (consecutive, the last one's head with sink residual) to the
-    /// sink, if it is open; returns whether `i`'s source residual is used up.
-    #[inline]
-    fn push_path<T: Topology>(&mut self, topo: &T, i: u32, arcs: &[u32]) -> Result<bool> {
-        let &last = arcs.last().expect("a path has arcs");
-        let k = topo.head(last);
-        let (ti, tk) = (self.nodes[i as usize].tr, self.nodes[k as usize].tr);
-        let mut b = if ti < tk.neg() { ti } else { tk.neg() };
-        for &a in arcs {
-            let r = self.rcap[a as usize];
-            if r < b {
-                b = r;
-            }
-        }
-        if b <= C::ZERO {
-            return Ok(false);
-        }
-        for &a in arcs {
-            let s = topo.sister(a);
-            self.rcap[a as usize] = self.rcap[a as usize].sub(b);
-            self.rcap[s as usize] = self.rcap[s as usize].add(b);
-        }
-        self.nodes[i as usize].tr = ti.sub(b);
-        self.nodes[k as usize].tr = tk.add(b);
-        self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
-        Ok(self.nodes[i as usize].tr <= C::ZERO)
     }
 
     /// Forgets the marks: the next solve grows its trees anew anyway.
@@ -994,6 +941,86 @@ where
             );
         }
     }
+}
+
+/// [`Core::push_short_paths_from`] over the arrays it touches, passed apart
+/// (see [`augment_path`]); returns the flow pushed, which `i`'s source
+/// residual bounds (each push takes its share from it).
+#[inline(always)]
+fn push_short_paths_from<C: Capacity, T: Topology>(
+    topo: &T,
+    nodes: &mut [Node<C>],
+    rcap: &mut [C],
+    i: u32,
+    usable: impl Fn(&Node<C>) -> bool,
+) -> C {
+    let mut pushed = C::ZERO;
+    if nodes[i as usize].tr <= C::ZERO {
+        return pushed;
+    }
+    for a in topo.arcs_within(i) {
+        let nj = &nodes[topo.head(a) as usize];
+        if nj.tr < C::ZERO && usable(nj) && push_path(topo, nodes, rcap, i, &[a], &mut pushed) {
+            return pushed;
+        }
+    }
+    for a in topo.arcs_within(i) {
+        let j = topo.head(a);
+        let nj = &nodes[j as usize];
+        if rcap[a as usize] <= C::ZERO || nj.tr != C::ZERO || !usable(nj) {
+            continue;
+        }
+        for b in topo.arcs_within(j) {
+            let nk = &nodes[topo.head(b) as usize];
+            if nk.tr >= C::ZERO || !usable(nk) {
+                continue;
+            }
+            if push_path(topo, nodes, rcap, i, &[a, b], &mut pushed) {
+                return pushed;
+            }
+            if rcap[a as usize] <= C::ZERO {
+                break;
+            }
+        }
+    }
+    pushed
+}
+
+/// Pushes the bottleneck of the path from the source through `i` and the
+/// `arcs` (consecutive, the last one's head with sink residual) to the
+/// sink, if it is open, adding it to `pushed`; returns whether `i`'s source
+/// residual is used up.
+#[inline(always)]
+fn push_path<C: Capacity, T: Topology>(
+    topo: &T,
+    nodes: &mut [Node<C>],
+    rcap: &mut [C],
+    i: u32,
+    arcs: &[u32],
+    pushed: &mut C,
+) -> bool {
+    let &last = arcs.last().expect("a path has arcs");
+    let k = topo.head(last);
+    let (ti, tk) = (nodes[i as usize].tr, nodes[k as usize].tr);
+    let mut b = if ti < tk.neg() { ti } else { tk.neg() };
+    for &a in arcs {
+        let r = rcap[a as usize];
+        if r < b {
+            b = r;
+        }
+    }
+    if b <= C::ZERO {
+        return false;
+    }
+    for &a in arcs {
+        let s = topo.sister(a);
+        rcap[a as usize] = rcap[a as usize].sub(b);
+        rcap[s as usize] = rcap[s as usize].add(b);
+    }
+    nodes[i as usize].tr = ti.sub(b);
+    nodes[k as usize].tr = tk.add(b);
+    *pushed = pushed.add(b);
+    nodes[i as usize].tr <= C::ZERO
 }
 
 /// Finds a new parent for orphan `i` in its own tree (the closest valid one),
