@@ -1166,41 +1166,14 @@ fn augment_path<C: Capacity, T: Topology>(
     path.clear();
     // 1. Bottleneck, and the path: (node, its tree arc, the arc's sister).
     let mut b = rcap[middle as usize];
-    let mut i = topo.head(mid_s);
-    loop {
-        let l = nodes[i as usize].parent;
-        if l == TERMINAL {
-            break;
-        }
-        let (a, s) = topo.link_arcs(i, l);
-        let r = rcap[s as usize];
-        if r < b {
-            b = r;
-        }
-        path.push((i, a, s));
-        i = topo.parent_of(i, l);
-    }
-    let source_root = i;
-    if nodes[i as usize].tr < b {
-        b = nodes[i as usize].tr;
+    let source_root =
+        walk_to_root::<C, T, false>(topo, nodes, rcap, path, topo.head(mid_s), &mut b);
+    if nodes[source_root as usize].tr < b {
+        b = nodes[source_root as usize].tr;
     }
     let sink_start = path.len();
-    let mut i = topo.head(middle);
-    loop {
-        let l = nodes[i as usize].parent;
-        if l == TERMINAL {
-            break;
-        }
-        let (a, s) = topo.link_arcs(i, l);
-        let r = rcap[a as usize];
-        if r < b {
-            b = r;
-        }
-        path.push((i, a, s));
-        i = topo.parent_of(i, l);
-    }
-    let sink_root = i;
-    let sink_res = nodes[i as usize].tr.neg();
+    let sink_root = walk_to_root::<C, T, true>(topo, nodes, rcap, path, topo.head(middle), &mut b);
+    let sink_res = nodes[sink_root as usize].tr.neg();
     if sink_res < b {
         b = sink_res;
     }
@@ -1231,6 +1204,38 @@ fn augment_path<C: Capacity, T: Topology>(
         orphan_front(nodes, orphans, sink_root);
     }
     b
+}
+
+/// Walks from `i` up its tree to the root, noting each step in `path` (the
+/// node and its link's arcs up and down, [`Topology::link_arcs`]) and
+/// lowering `b` to the residual of the arc the flow takes: down, parent to
+/// child, in the source tree; up in the sink tree (`SINK`). Returns the root.
+#[inline(always)]
+fn walk_to_root<C: Capacity, T: Topology, const SINK: bool>(
+    topo: &T,
+    nodes: &[Node<C>],
+    rcap: &[C],
+    path: &mut Vec<(u32, u32, u32)>,
+    mut i: u32,
+    b: &mut C,
+) -> u32 {
+    loop {
+        let l = nodes[i as usize].parent;
+        if l == TERMINAL {
+            return i;
+        }
+        let (a, s) = topo.link_arcs(i, l);
+        let r = if SINK {
+            rcap[a as usize]
+        } else {
+            rcap[s as usize]
+        };
+        if r < *b {
+            *b = r;
+        }
+        path.push((i, a, s));
+        i = topo.parent_of(i, l);
+    }
 }
 
 #[inline(always)]
