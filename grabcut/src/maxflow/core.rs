@@ -1124,6 +1124,7 @@ fn process_orphan<C: Capacity, T: Topology>(
     }
 }
 
+/// Whether node `i` is (or was last) in the sink tree.
 #[inline(always)]
 fn is_sink<C>(nodes: &[Node<C>], i: u32) -> bool {
     nodes[i as usize].flags & IS_SINK != 0
@@ -1144,6 +1145,7 @@ fn push_active<C>(nodes: &mut [Node<C>], queue: &mut [(u32, u32); 2], i: u32) {
     }
 }
 
+/// Makes `i` an orphan, adopted after those already waiting.
 #[inline(always)]
 fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
     nodes[i as usize].parent = ORPHAN;
@@ -1238,6 +1240,7 @@ fn walk_to_root<C: Capacity, T: Topology, const SINK: bool>(
     }
 }
 
+/// Makes `i` an orphan, adopted before those already waiting.
 #[inline(always)]
 fn orphan_front<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
     nodes[i as usize].parent = ORPHAN;
