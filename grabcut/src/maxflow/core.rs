@@ -600,11 +600,8 @@ where
         i: u32,
         usable: impl Fn(&Node<C>) -> bool,
     ) -> Result<()> {
-        let pushed = push_short_paths_from(topo, &mut self.nodes, &mut self.rcap, i, usable);
-        if pushed != C::ZERO {
-            self.flow = C::flow_add(self.flow, pushed).ok_or_else(flow_overflow::<C>)?;
-        }
-        Ok(())
+        let (nodes, rcap) = (&mut *self.nodes, &mut *self.rcap);
+        push_short_paths_from(topo, nodes, rcap, &mut self.flow, i, usable)
     }
 
     /// Forgets the marks: the next solve grows its trees anew anyway.
@@ -944,24 +941,23 @@ where
 }
 
 /// [`Core::push_short_paths_from`] over the arrays it touches, passed apart
-/// (see [`augment_path`]); returns the flow pushed, which `i`'s source
-/// residual bounds (each push takes its share from it).
+/// (see [`augment_path`]), adding what it pushes to `flow`.
 #[inline(always)]
 fn push_short_paths_from<C: Capacity, T: Topology>(
     topo: &T,
     nodes: &mut [Node<C>],
     rcap: &mut [C],
+    flow: &mut C::Flow,
     i: u32,
     usable: impl Fn(&Node<C>) -> bool,
-) -> C {
-    let mut pushed = C::ZERO;
+) -> Result<()> {
     if nodes[i as usize].tr <= C::ZERO {
-        return pushed;
+        return Ok(());
     }
     for a in topo.arcs_within(i) {
         let nj = &nodes[topo.head(a) as usize];
-        if nj.tr < C::ZERO && usable(nj) && push_path(topo, nodes, rcap, i, &[a], &mut pushed) {
-            return pushed;
+        if nj.tr < C::ZERO && usable(nj) && push_path(topo, nodes, rcap, flow, i, &[a])? {
+            return Ok(());
         }
     }
     for a in topo.arcs_within(i) {
@@ -975,30 +971,33 @@ fn push_short_paths_from<C: Capacity, T: Topology>(
             if nk.tr >= C::ZERO || !usable(nk) {
                 continue;
             }
-            if push_path(topo, nodes, rcap, i, &[a, b], &mut pushed) {
-                return pushed;
+            if push_path(topo, nodes, rcap, flow, i, &[a, b])? {
+                return Ok(());
             }
             if rcap[a as usize] <= C::ZERO {
                 break;
             }
         }
     }
-    pushed
+    Ok(())
 }
 
 /// Pushes the bottleneck of the path from the source through `i` and the
 /// `arcs` (consecutive, the last one's head with sink residual) to the
-/// sink, if it is open, adding it to `pushed`; returns whether `i`'s source
+/// sink, if it is open, adding it to `flow`; returns whether `i`'s source
 /// residual is used up.
+///
+/// # Errors
+/// [`Error::Overflow`] if the flow no longer fits its type.
 #[inline(always)]
 fn push_path<C: Capacity, T: Topology>(
     topo: &T,
     nodes: &mut [Node<C>],
     rcap: &mut [C],
+    flow: &mut C::Flow,
     i: u32,
     arcs: &[u32],
-    pushed: &mut C,
-) -> bool {
+) -> Result<bool> {
     let &last = arcs.last().expect("a path has arcs");
     let k = topo.head(last);
     let (ti, tk) = (nodes[i as usize].tr, nodes[k as usize].tr);
@@ -1010,7 +1009,7 @@ fn push_path<C: Capacity, T: Topology>(
         }
     }
     if b <= C::ZERO {
-        return false;
+        return Ok(false);
     }
     for &a in arcs {
         let s = topo.sister(a);
@@ -1019,8 +1018,8 @@ fn push_path<C: Capacity, T: Topology>(
     }
     nodes[i as usize].tr = ti.sub(b);
     nodes[k as usize].tr = tk.add(b);
-    *pushed = pushed.add(b);
-    nodes[i as usize].tr <= C::ZERO
+    *flow = C::flow_add(*flow, b).ok_or_else(flow_overflow::<C>)?;
+    Ok(nodes[i as usize].tr <= C::ZERO)
 }
 
 /// Finds a new parent for orphan `i` in its own tree (the closest valid one),
