@@ -656,8 +656,7 @@ where
             if tr == C::ZERO {
                 self.set_active(i);
                 if self.nodes[iu].parent != NONE {
-                    self.nodes[iu].parent = ORPHAN;
-                    self.orphans.push_back(i);
+                    orphan_rear(&mut self.nodes, &mut self.orphans, i);
                 }
                 continue;
             }
@@ -676,8 +675,7 @@ where
                     }
                     let pj = self.nodes[ju].parent;
                     if pj == topo.link(topo.sister(a), a) {
-                        self.nodes[ju].parent = ORPHAN;
-                        self.orphans.push_back(j);
+                        orphan_rear(&mut self.nodes, &mut self.orphans, j);
                     }
                     // j in the other tree with a residual towards/from i: a path may exist.
                     let open = if to_sink {
@@ -924,6 +922,7 @@ where
         Ok(())
     }
 
+    /// Adopts or frees every orphan, those the adoptions orphan included.
     fn adopt_all<T: Topology>(&mut self, topo: &T) {
         let (nodes, rcap) = (&mut *self.nodes, &*self.rcap);
         while let Some(i) = self.orphans.pop_front() {
@@ -942,6 +941,9 @@ where
 
 /// [`Core::push_short_paths_from`] over the arrays it touches, passed apart
 /// (see [`augment_path`]), adding what it pushes to `flow`.
+///
+/// # Errors
+/// [`Error::Overflow`] if the flow no longer fits its type.
 #[inline(always)]
 fn push_short_paths_from<C: Capacity, T: Topology>(
     topo: &T,
@@ -1151,9 +1153,11 @@ fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
     orphans.push_back(i);
 }
 
-/// [`Core::augment`] over the arrays it touches, passed apart so that the
-/// compiler knows that writing one does not move another: the arrays' bases
-/// then stay in registers along the path. Returns the bottleneck.
+/// [`Core::augment`] over the arrays it touches, passed apart, so that the
+/// compiler knows that writing one does not move another and need not load
+/// their bases again after every store (the likely reason, not read off the
+/// machine code, why this took the solver's instructions down 12-16 % on
+/// the GrabCut graphs: README). Returns the bottleneck.
 #[inline(always)]
 fn augment_path<C: Capacity, T: Topology>(
     topo: &T,
