@@ -221,7 +221,7 @@ proptest! {
     }
 
     #[test]
-    fn grid_equals_general_graph(w in 1u32..7, h in 1u32..7, eight in any::<bool>(), seed in any::<u64>()) {
+    fn grid_equals_general_graph(w in 1u32..20, h in 1u32..20, eight in any::<bool>(), seed in any::<u64>()) {
         let conn = if eight { GridConnectivity::Eight } else { GridConnectivity::Four };
         let mut grid = GridGraph::<i64>::new_2d(w, h, conn).unwrap();
         let mut s = Spec { n: (w * h) as usize, terminals: vec![], edges: vec![] };
@@ -261,7 +261,7 @@ proptest! {
 
     #[test]
     fn bulk_edge_setter_equals_the_per_node_one(
-        w in 1u32..6, h in 1u32..6, d in 1u32..4, conn in 0usize..3, seed in any::<u64>(),
+        w in 1u32..20, h in 1u32..20, d in 1u32..4, conn in 0usize..3, seed in any::<u64>(),
     ) {
         let conn = [GridConnectivity::Four, GridConnectivity::Eight, GridConnectivity::Six][conn];
         let make = || if conn == GridConnectivity::Six {

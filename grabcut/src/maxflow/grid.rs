@@ -3,13 +3,14 @@
 //!
 //! Nothing about the topology is stored: node `p` (in a grid padded by one node on
 //! every side, so no neighbour index ever leaves the arrays) has its arcs at
-//! `p * K .. p * K + K`; arc `p * K + k` points to `p + offset[k]`, and directions
-//! come in opposite pairs `(k, k ^ 1)`, so the reverse arc is
-//! `(p + offset[k]) * K + (k ^ 1)`. An arc costs its residual alone (4 bytes with
-//! i32) plus its original capacity (4 more, so capacities can be set anew after a
-//! solve), against BK 3.04's 32; the idea is that of Jamriška, Sýkora & Hornung,
-//! "Cache-efficient graph cuts on structured grids" (CVPR 2012), without their
-//! blocked tiling.
+//! `p * K .. p * K + K`; arc `p * K + k` points to `p` plus a step that depends
+//! on `k` (and, in 2-D, on `p`'s place in its tile), and directions come in
+//! opposite pairs `(k, k ^ 1)`, so the reverse arc is `head * K + (k ^ 1)`. An arc
+//! costs its residual alone (4 bytes with i32) plus its original capacity (4
+//! more, so capacities can be set anew after a solve), against BK 3.04's 32;
+//! the idea is that of Jamriška, Sýkora & Hornung, "Cache-efficient graph cuts
+//! on structured grids" (CVPR 2012), with their blocked layout for 2-D grids:
+//! nodes stored in 8 x 8 tiles ([`Layout`]).
 //!
 //! A large grid's solves (fresh and reused) are split in two bands of layers
 //! solved in parallel and then joined (`solve_in_parts`). The split depends on
@@ -78,9 +79,143 @@ impl GridConnectivity {
     }
 }
 
+/// Where the nodes of the padded grid are stored: 2-D grids in 8 x 8 tiles,
+/// the tiles row after row (Jamriška, Sýkora & Hornung's blocked layout), 3-D
+/// grids row-major. With rows stored one after the other, a node's neighbours
+/// above and below are a row away (16 bytes a node: 16 kB on a 1 MP photo),
+/// in other lines and other pages; in a tile, a walk up a tree that wanders
+/// a few pixels stays within one kilobyte of nodes and two of residuals.
+///
+/// Node `(px, py, pz)` of the padded grid (interior node `(x, y, z)` is at
+/// `(x + 1, y + 1, z + dz)`) is at
+/// `pz pw ph + (py >> b) (pw << b) + (py & m) << b + (px >> b) << 2b + (px & m)`
+/// with the tile side `1 << b` and `m` one less: `b = 3` in 2-D, and with
+/// `b = 0` (3-D) that is row-major order. The padded extents are multiples of
+/// the tile side, so a band of whole rows of tiles is a range of nodes.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    /// Padded extents.
+    pw: u32,
+    ph: u32,
+    pd: u32,
+    /// Log2 of the tile side.
+    b: u32,
+    /// The padded z of interior slice 0 (1 in 3-D, 0 in 2-D).
+    dz: u32,
+}
+
+/// Log2 of a 2-D grid's tile side (8 x 8 tiles).
+const TILE_BITS: u32 = 3;
+const TILE: u32 = 1 << TILE_BITS;
+
+impl Layout {
+    /// The index of padded node `(px, py, pz)`.
+    #[inline]
+    fn index(self, px: u32, py: u32, pz: u32) -> u32 {
+        self.row_base(py, pz) + self.column(px)
+    }
+
+    /// The index of interior node `(x, y, z)`.
+    #[inline]
+    fn interior(self, x: u32, y: u32, z: u32) -> u32 {
+        self.index(x + 1, y + 1, z + self.dz)
+    }
+
+    /// The part of [`Layout::index`] that depends on the row.
+    #[inline]
+    fn row_base(self, py: u32, pz: u32) -> u32 {
+        let (b, m) = (self.b, (1 << self.b) - 1);
+        pz * self.pw * self.ph + (py >> b) * (self.pw << b) + ((py & m) << b)
+    }
+
+    /// The part of [`Layout::index`] that depends on the column.
+    #[inline]
+    fn column(self, px: u32) -> u32 {
+        let (b, m) = (self.b, (1 << self.b) - 1);
+        ((px >> b) << (2 * b)) + (px & m)
+    }
+
+    /// The nodes stored together with padded row `(py, pz)`: its row of
+    /// tiles (its row, in 3-D).
+    fn unit(self, py: u32, pz: u32) -> Range<usize> {
+        let start = self.row_base(py >> self.b << self.b, pz) as usize;
+        start..start + (self.pw << self.b) as usize
+    }
+}
+
+/// A row-major grid's arcs (3-D): arc `p * K + k` points to `p + offset[k]`.
 #[derive(Debug, Clone)]
 struct GridTopology<const K: usize> {
     offset: [i64; K],
+}
+
+/// Entries of a [`TiledTopology`]'s table: a tile's nodes times (up to) 8 arcs.
+const TILE_ARCS: usize = (TILE * TILE) as usize * 8;
+
+/// A tiled 2-D grid's arcs ([`Layout`]): arc `a = p * K + k` points to
+/// `p + step[a mod 64 K]`. The step depends on the direction `k` and on the
+/// place of `p` in its tile (`p mod 64`), both read off the arc's low bits
+/// (`K` is 4 or 8), so a head is a shift, a mask, a load from a table of
+/// at most 2 kB and an add: as cheap as row-major order's
+/// `p + offset[k]`. (Computing the step from the tile column and row, with
+/// a compare for each, took 1.32x the instructions and 1.2x the time on the
+/// 1 MP random 4-connected grid.)
+#[derive(Debug, Clone)]
+struct TiledTopology<const K: usize> {
+    step: [i32; TILE_ARCS],
+}
+
+impl<const K: usize> TiledTopology<K> {
+    /// The steps of `dirs` in a tiled grid `pw` nodes wide (padded).
+    fn new(dirs: [(i64, i64, i64); K], pw: u32) -> Self {
+        let t = TILE as i32;
+        let mut step = [0; TILE_ARCS];
+        for p in 0..TILE * TILE {
+            let (x, y) = ((p % TILE) as i32, (p / TILE) as i32);
+            for (k, &(dx, dy, _)) in dirs.iter().enumerate() {
+                // Within a tile a step is 1 along x and TILE along y; to the
+                // next tile along x it is a whole tile less the columns
+                // crossed back, to the next row of tiles a whole row of
+                // tiles (pw TILE) less the rows crossed back.
+                let (nx, ny) = (x + dx as i32, y + dy as i32);
+                let sx = nx.div_euclid(t) * t * t + nx.rem_euclid(t) - x;
+                let sy = ny.div_euclid(t) * (pw as i32 * t) + (ny.rem_euclid(t) - y) * t;
+                step[p as usize * K + k] = sx + sy;
+            }
+        }
+        Self { step }
+    }
+}
+
+impl<const K: usize> Topology for TiledTopology<K> {
+    #[inline]
+    fn arcs(&self, i: u32) -> Range<u32> {
+        let k = K as u32;
+        i * k..i * k + k
+    }
+    #[inline]
+    fn head(&self, a: u32) -> u32 {
+        let step = self.step[a as usize & ((TILE * TILE) as usize * K - 1)];
+        (a / K as u32).wrapping_add_signed(step)
+    }
+    #[inline]
+    fn sister(&self, a: u32) -> u32 {
+        let k = K as u32;
+        self.head(a) * k + ((a % k) ^ 1)
+    }
+    #[inline]
+    fn link(&self, _up: u32, down: u32) -> u32 {
+        down
+    }
+    #[inline]
+    fn parent_of(&self, _child: u32, link: u32) -> u32 {
+        link / K as u32
+    }
+    #[inline]
+    fn link_arcs(&self, child: u32, link: u32) -> (u32, u32) {
+        let k = K as u32;
+        (child * k + ((link % k) ^ 1), link)
+    }
 }
 
 impl<const K: usize> Topology for GridTopology<K> {
@@ -116,15 +251,14 @@ impl<const K: usize> Topology for GridTopology<K> {
     }
 }
 
-impl<const K: usize> GridTopology<K> {
-    /// The topology of a band of `nodes` nodes, `layer` a layer, numbered
-    /// from its first node.
-    fn band(&self, nodes: u32, layer: u32) -> BandTopology<K> {
-        BandTopology {
-            grid: self.clone(),
-            nodes,
-            layer,
-        }
+/// The topology of a band of `nodes` nodes of a grid, `layer` nodes a layer,
+/// numbered from its first node (a whole number of rows of tiles, so a node
+/// keeps its place in its tile).
+fn band_of<T: Topology + Clone>(grid: &T, nodes: u32, layer: u32) -> BandTopology<T> {
+    BandTopology {
+        grid: grid.clone(),
+        nodes,
+        layer,
     }
 }
 
@@ -133,13 +267,13 @@ impl<const K: usize> GridTopology<K> {
 /// that leave it are skipped (closed both ways), so it never reads or writes
 /// past its own arrays.
 #[derive(Debug, Clone)]
-struct BandTopology<const K: usize> {
-    grid: GridTopology<K>,
+struct BandTopology<T> {
+    grid: T,
     nodes: u32,
     layer: u32,
 }
 
-impl<const K: usize> Topology for BandTopology<K> {
+impl<T: Topology> Topology for BandTopology<T> {
     #[inline]
     fn arcs(&self, i: u32) -> Range<u32> {
         self.grid.arcs(i)
@@ -177,8 +311,8 @@ impl<const K: usize> Topology for BandTopology<K> {
 
 #[derive(Debug, Clone)]
 enum Topo {
-    Four(GridTopology<4>),
-    Eight(GridTopology<8>),
+    Four(TiledTopology<4>),
+    Eight(TiledTopology<8>),
     Six(GridTopology<6>),
 }
 
@@ -219,8 +353,8 @@ pub struct GridGraph<C: Capacity> {
     topo: Topo,
     connectivity: GridConnectivity,
     dims: [u32; 3],
-    /// Padded extents.
-    padded: [u32; 3],
+    /// Where each node is stored.
+    layout: Layout,
     /// Original capacity of every arc (padded layout).
     original: Vec<C>,
     /// Original terminal capacities of every node (padded layout).
@@ -272,8 +406,10 @@ impl<C: Capacity> GridGraph<C> {
             });
         }
         let three_d = connectivity == GridConnectivity::Six;
-        let pw = u64::from(width) + 2;
-        let ph = u64::from(height) + 2;
+        // A border of one node all round, and in 2-D whole tiles.
+        let tile = if three_d { 1 } else { u64::from(TILE) };
+        let pw = (u64::from(width) + 2).next_multiple_of(tile);
+        let ph = (u64::from(height) + 2).next_multiple_of(tile);
         let pd = if three_d { u64::from(depth) + 2 } else { 1 };
         let k = connectivity.directions().len() as u64;
         let nodes = pw * ph * pd;
@@ -286,15 +422,18 @@ impl<C: Capacity> GridGraph<C> {
         }
         let offset = |d: &(i64, i64, i64)| d.0 + d.1 * pw as i64 + d.2 * (pw * ph) as i64;
         let topo = match connectivity {
-            GridConnectivity::Four => Topo::Four(GridTopology {
-                offset: DIRS_4.map(|d| offset(&d)),
-            }),
-            GridConnectivity::Eight => Topo::Eight(GridTopology {
-                offset: DIRS_8.map(|d| offset(&d)),
-            }),
+            GridConnectivity::Four => Topo::Four(TiledTopology::new(DIRS_4, pw as u32)),
+            GridConnectivity::Eight => Topo::Eight(TiledTopology::new(DIRS_8, pw as u32)),
             GridConnectivity::Six => Topo::Six(GridTopology {
                 offset: DIRS_6.map(|d| offset(&d)),
             }),
+        };
+        let layout = Layout {
+            pw: pw as u32,
+            ph: ph as u32,
+            pd: pd as u32,
+            b: if three_d { 0 } else { TILE_BITS },
+            dz: u32::from(three_d),
         };
         let (n, arcs) = (nodes as usize, (nodes * k) as usize);
         Ok(Self {
@@ -302,7 +441,7 @@ impl<C: Capacity> GridGraph<C> {
             topo,
             connectivity,
             dims: [width, height, depth],
-            padded: [pw as u32, ph as u32, pd as u32],
+            layout,
             original: vec![C::ZERO; arcs],
             terminals: vec![(C::ZERO, C::ZERO); n],
             adaptive: false,
@@ -354,23 +493,19 @@ impl<C: Capacity> GridGraph<C> {
     /// The padded index of an interior node.
     #[inline]
     fn padded_index(&self, x: u32, y: u32, z: u32) -> u32 {
-        self.padded_indexer()(x, y, z)
+        self.layout.interior(x, y, z)
     }
 
-    /// [`GridGraph::padded_index`] as a closure that holds no borrow of the
-    /// graph.
-    #[inline]
-    fn padded_indexer(&self) -> impl Fn(u32, u32, u32) -> u32 + Copy + use<C> {
-        let [pw, ph, _] = self.padded;
-        let dz = u32::from(self.connectivity == GridConnectivity::Six);
-        move |x, y, z| (x + 1) + pw * ((y + 1) + ph * (z + dz))
-    }
-
-    /// The padded index of the first node of each row `r = y + h z`.
-    fn row_starts(&self) -> impl Fn(usize) -> usize + Copy + use<C> {
+    /// Per row `r = y + h z` of the grid, the index of its node `x = 0`
+    /// less its column part (add [`Layout::column`] of `x + 1`), and the
+    /// nodes stored with it ([`Layout::unit`]).
+    fn rows(&self) -> impl Fn(usize) -> (u32, Range<usize>) + Copy + use<C> {
         let h = self.dims[1] as usize;
-        let index = self.padded_indexer();
-        move |r| index(0, (r % h) as u32, (r / h) as u32) as usize
+        let layout = self.layout;
+        move |r| {
+            let (py, pz) = ((r % h) as u32 + 1, (r / h) as u32 + layout.dz);
+            (layout.row_base(py, pz), layout.unit(py, pz))
+        }
     }
 
     fn padded_of(&self, node: NodeId) -> Result<u32> {
@@ -432,15 +567,12 @@ impl<C: Capacity> GridGraph<C> {
         }
         let [w, h, d] = self.dims.map(i64::from);
         let k = dirs.len();
-        let index = self.padded_indexer();
-        // The sister of arc `a` in direction `dir` is `a + sister_step`.
-        let a0 = index(0, 0, 0) * k as u32 + dir as u32;
-        let sister_step = with_topo!(self, t => i64::from(t.sister(a0)) - i64::from(a0));
+        let layout = self.layout;
         let mut caps = caps.iter();
         for z in 0..d {
             let z_in = (0..d).contains(&(z + dz));
             for y in 0..h {
-                let row = index(0, y as u32, z as u32);
+                let row = layout.row_base(y as u32 + 1, z as u32 + layout.dz);
                 let row_caps = caps.by_ref().take(w as usize);
                 if !(z_in && (0..h).contains(&(y + dy))) {
                     row_caps.for_each(drop);
@@ -453,8 +585,8 @@ impl<C: Capacity> GridGraph<C> {
                         continue;
                     }
                     check_edge_pair(c, c, "a grid edge")?;
-                    let a = (row + x as u32) * k as u32 + dir as u32;
-                    let s = (i64::from(a) + sister_step) as u32;
+                    let a = (row + layout.column(x as u32 + 1)) * k as u32 + dir as u32;
+                    let s = with_topo!(self, t => t.sister(a));
                     self.set_arc_pair((a, s), c, c)?;
                 }
             }
@@ -475,38 +607,41 @@ impl<C: Capacity> GridGraph<C> {
     ) -> Result<()> {
         let [w, h, d] = self.dims.map(|v| v as usize);
         let k = self.connectivity.directions().len();
-        let row_start = self.row_starts();
+        let (rows, layout) = (self.rows(), self.layout);
         let on_grid = |x: i64, y: i64, z: i64| {
             (0..w as i64).contains(&x) && (0..h as i64).contains(&y) && (0..d as i64).contains(&z)
         };
         let arrays = (&mut self.core.rcap[..], &mut self.original[..]);
-        let mut blocks = row_blocks((w, h * d), row_start, arrays, k);
-        let done = crate::parallel::map_each_mut(&mut blocks, |(p0, rows, rcap, original)| {
-            let mut first = Ok(());
-            for r in rows.clone() {
-                let (y, z) = ((r % h) as i64, (r / h) as i64);
-                let start = (row_start(r) - *p0) * k;
-                for x in 0..w as i64 {
-                    let arcs = start + x as usize * k;
-                    let mut set = |slot: usize, c: C| match check_edge_pair(c, c, "a grid edge") {
-                        Ok(()) => (rcap[arcs + slot], original[arcs + slot]) = (c, c),
-                        Err(e) => {
-                            if first.is_ok() {
-                                first = Err(e);
+        let mut blocks = row_blocks(h * d, rows, arrays, k);
+        let done =
+            crate::parallel::map_each_mut(&mut blocks, |(p0, block_rows, rcap, original)| {
+                let mut first = Ok(());
+                for r in block_rows.clone() {
+                    let (y, z) = ((r % h) as i64, (r / h) as i64);
+                    let row = rows(r).0 as usize - *p0;
+                    for x in 0..w as i64 {
+                        let arcs = (row + layout.column(x as u32 + 1) as usize) * k;
+                        let mut set = |slot: usize, c: C| match check_edge_pair(c, c, "a grid edge")
+                        {
+                            Ok(()) => (rcap[arcs + slot], original[arcs + slot]) = (c, c),
+                            Err(e) => {
+                                if first.is_ok() {
+                                    first = Err(e);
+                                }
                             }
+                        };
+                        if on_grid(x + dx, y + dy, z + dz) {
+                            set(dir, caps[r * w + x as usize]);
                         }
-                    };
-                    if on_grid(x + dx, y + dy, z + dz) {
-                        set(dir, caps[r * w + x as usize]);
-                    }
-                    if on_grid(x - dx, y - dy, z - dz) {
-                        let q = ((z - dz) as usize * h + (y - dy) as usize) * w + (x - dx) as usize;
-                        set(dir ^ 1, caps[q]);
+                        if on_grid(x - dx, y - dy, z - dz) {
+                            let q =
+                                ((z - dz) as usize * h + (y - dy) as usize) * w + (x - dx) as usize;
+                            set(dir ^ 1, caps[q]);
+                        }
                     }
                 }
-            }
-            first
-        });
+                first
+            });
         done.into_iter().collect()
     }
 
@@ -529,14 +664,14 @@ impl<C: Capacity> GridGraph<C> {
         Ok(())
     }
 
-    /// The padded index of every node, in node order (no division per node).
+    /// The padded index of every node, in node order.
     fn padded_indices(&self) -> impl Iterator<Item = u32> + use<C> {
         let [w, h, d] = self.dims;
-        let index = self.padded_indexer();
+        let layout = self.layout;
         (0..d).flat_map(move |z| {
             (0..h).flat_map(move |y| {
-                let row = index(0, y, z);
-                row..row + w
+                let row = layout.row_base(y + 1, z + layout.dz);
+                (1..=w).map(move |px| row + layout.column(px))
             })
         })
     }
@@ -560,18 +695,22 @@ impl<C: Capacity> GridGraph<C> {
             });
         }
         let [w, h, d] = self.dims.map(|v| v as usize);
-        let row_start = self.row_starts();
+        let (rows, layout) = (self.rows(), self.layout);
         let solved = self.core.solves > 0;
         let arrays = (&mut self.core.nodes[..], &mut self.terminals[..]);
-        let mut blocks = row_blocks((w, h * d), row_start, arrays, 1);
-        let done = crate::parallel::map_each_mut(&mut blocks, |(p0, rows, block, current)| {
-            let p0 = *p0;
-            let items = rows.clone().flat_map(|r| {
-                let start = row_start(r) - p0;
-                (0..w).map(move |x| (start + x, caps[r * w + x].0, caps[r * w + x].1))
+        let mut blocks = row_blocks(h * d, rows, arrays, 1);
+        let done =
+            crate::parallel::map_each_mut(&mut blocks, |(p0, block_rows, block, current)| {
+                let p0 = *p0;
+                let items = block_rows.clone().flat_map(|r| {
+                    let row = rows(r).0 as usize - p0;
+                    (0..w).map(move |x| {
+                        let i = row + layout.column(x as u32 + 1) as usize;
+                        (i, caps[r * w + x].0, caps[r * w + x].1)
+                    })
+                });
+                Core::set_terminals_in(block, current, (p0 as u32, solved), items)
             });
-            Core::set_terminals_in(block, current, (p0 as u32, solved), items)
-        });
         let mut first_error = Ok(());
         for (flow, marks, result) in done {
             self.core.add_terminal_changes(flow, marks)?;
@@ -676,30 +815,36 @@ impl<C: Capacity> GridGraph<C> {
     }
 }
 
-/// Nodes per block of the parallel setters (whole rows).
+/// Nodes per block of the parallel setters (whole rows of tiles).
 const BLOCK_NODES: usize = 1 << 14;
 
 /// A block of [`row_blocks`]: its first padded node, its rows, and its parts
 /// of two arrays.
 type RowBlock<'a, A, B> = (usize, Range<usize>, &'a mut [A], &'a mut [B]);
 
-/// Blocks of whole grid rows (`w` nodes each, `rows` of them, row `r = y + h z`
-/// starting at padded node `row_start(r)`) for the parallel setters: per block,
-/// its first padded node, its rows, and the parts of `a` and `b` (`per` entries
-/// a node, padded layout) from its first row's start to its last row's end,
-/// which are disjoint.
+/// Blocks of grid rows for the parallel setters (`rows` of them, row
+/// `r = y + h z` stored among the nodes `row(r).1`, whole rows of tiles in
+/// 2-D, [`GridGraph::rows`]): per block, its first padded node, its rows, and
+/// the parts of `a` and `b` (`per` entries a node, padded layout) that store
+/// them, which are disjoint.
 fn row_blocks<'a, A, B>(
-    (w, rows): (usize, usize),
-    row_start: impl Fn(usize) -> usize,
+    rows: usize,
+    row: impl Fn(usize) -> (u32, Range<usize>),
     (mut a, mut b): (&'a mut [A], &'a mut [B]),
     per: usize,
 ) -> Vec<RowBlock<'a, A, B>> {
-    let rows_per_block = (BLOCK_NODES / w).max(1);
     let mut blocks = Vec::new();
-    let mut taken = 0;
-    for r0 in (0..rows).step_by(rows_per_block) {
-        let r1 = (r0 + rows_per_block).min(rows);
-        let (p0, p1) = (row_start(r0), row_start(r1 - 1) + w);
+    let (mut taken, mut r0) = (0, 0);
+    while r0 < rows {
+        let p0 = row(r0).1.start;
+        let mut r1 = r0 + 1;
+        // Rows stored together stay together; past that, up to BLOCK_NODES.
+        while r1 < rows
+            && (row(r1).1.start == row(r1 - 1).1.start || row(r1 - 1).1.end - p0 < BLOCK_NODES)
+        {
+            r1 += 1;
+        }
+        let p1 = row(r1 - 1).1.end;
         let (_, rest) = std::mem::take(&mut a).split_at_mut((p0 - taken) * per);
         let (block_a, rest) = rest.split_at_mut((p1 - p0) * per);
         a = rest;
@@ -708,6 +853,7 @@ fn row_blocks<'a, A, B>(
         b = rest;
         taken = p1;
         blocks.push((p0, r0..r1, block_a, block_b));
+        r0 = r1;
     }
     blocks
 }
@@ -716,8 +862,8 @@ fn row_blocks<'a, A, B>(
 const PARTS_MIN_NODES: usize = 1 << 14;
 /// Bands a round of a solve in parts splits its layers into.
 const PARTS: usize = 2;
-/// Layers a part has at least.
-const PARTS_MIN_LAYERS: usize = 8;
+/// Rows (in 3-D, slices) a part has at least.
+const PARTS_MIN_ROWS: usize = 8;
 /// Rounds of a solve in parts: the first splits the grid in two; each later
 /// one splits again the band that was still running when the other finished.
 const ROUNDS: usize = 8;
@@ -738,14 +884,41 @@ impl<C: Capacity> GridGraph<C> {
     /// 3-D: the outermost index, so a range of layers is a range of nodes), if
     /// the grid is worth solving in parts.
     fn split_layers(&self) -> Option<(usize, usize)> {
-        let [pw, ph, pd] = self.padded.map(|v| v as usize);
+        let Layout { pw, ph, pd, .. } = self.layout;
+        let (pw, ph, pd) = (pw as usize, ph as usize, pd as usize);
         let (layer, layers) = if self.connectivity == GridConnectivity::Six {
             (pw * ph, pd)
         } else {
-            (pw, ph)
+            (pw * TILE as usize, ph / TILE as usize)
         };
-        (layer * layers >= PARTS_MIN_NODES && layers >= PARTS * PARTS_MIN_LAYERS)
+        (layer * layers >= PARTS_MIN_NODES && layers >= PARTS * self.min_layers())
             .then_some((layer, layers))
+    }
+
+    /// The layers a part has at least: [`PARTS_MIN_ROWS`] rows (or slices).
+    fn min_layers(&self) -> usize {
+        let rows = if self.connectivity == GridConnectivity::Six {
+            1
+        } else {
+            TILE as usize
+        };
+        PARTS_MIN_ROWS.div_ceil(rows)
+    }
+
+    /// The nodes on either side of the cut before layer `c`: the rows (in
+    /// 3-D, slices) that have arcs across it.
+    fn cut_sides(&self, c: usize, layer: usize) -> Vec<u32> {
+        if self.connectivity == GridConnectivity::Six {
+            return ((c - 1) * layer..(c + 1) * layer)
+                .map(|i| i as u32)
+                .collect();
+        }
+        let py = c as u32 * TILE;
+        let layout = self.layout;
+        [py - 1, py]
+            .into_iter()
+            .flat_map(|py| (0..layout.pw).map(move |px| layout.index(px, py, 0)))
+            .collect()
     }
 
     /// A solve in parts (fresh, or `reuse`d from the last solve's flow and
@@ -865,7 +1038,7 @@ impl<C: Capacity> GridGraph<C> {
                     band.test_budget = band_budget.filter(|_| j == 1);
                 }
                 let n = (to - from) as u32;
-                let done = with_topo_ref!(topo, t => band.solve_until(&t.band(n, layer as u32), reuse, Some(&stop[j])));
+                let done = with_topo_ref!(topo, t => band.solve_until(&band_of(t, n, layer as u32), reuse, Some(&stop[j])));
                 // With the adaptive split, the first band to finish stops the
                 // other, if it is still running after a grace of a fraction
                 // of this band's time: its unfinished layers are split again,
@@ -910,7 +1083,7 @@ impl<C: Capacity> GridGraph<C> {
                 break;
             };
             let next = halves[j];
-            if round + 1 == ROUNDS || next.1 - next.0 < PARTS * PARTS_MIN_LAYERS {
+            if round + 1 == ROUNDS || next.1 - next.0 < PARTS * self.min_layers() {
                 break;
             }
             region = next;
@@ -921,8 +1094,8 @@ impl<C: Capacity> GridGraph<C> {
             self.core.activate(i);
         }
         for &c in &cuts {
-            for i in (c - 1) * layer..(c + 1) * layer {
-                self.core.activate(i as u32);
+            for i in self.cut_sides(c, layer) {
+                self.core.activate(i);
             }
         }
         let core = &mut self.core;
@@ -1015,6 +1188,57 @@ mod tests {
             }
         }
         cut
+    }
+
+    /// Every arc of a tiled grid (several tiles each way, sizes that are not
+    /// multiples of a tile) points to the node its direction says, and its
+    /// sister points back, for every node and direction, bands included.
+    #[test]
+    fn tiled_arcs_join_grid_neighbours() {
+        for conn in [GridConnectivity::Four, GridConnectivity::Eight] {
+            let (w, h) = (21u32, 19u32);
+            let g = GridGraph::<i32>::new_2d(w, h, conn).unwrap();
+            let k = conn.directions().len() as u32;
+            let layout = g.layout;
+            assert_eq!((layout.pw % TILE, layout.ph % TILE), (0, 0));
+            let mut seen = std::collections::HashSet::new();
+            for y in 0..h {
+                for x in 0..w {
+                    let p = g.padded_index(x, y, 0);
+                    assert!(seen.insert(p), "({x}, {y}) shares index {p}");
+                    for (dir, &(dx, dy, _)) in conn.directions().iter().enumerate() {
+                        let a = p * k + dir as u32;
+                        let (px, py) = ((x as i64 + 1 + dx) as u32, (y as i64 + 1 + dy) as u32);
+                        let head = with_topo!(g, t => t.head(a));
+                        assert_eq!(
+                            head,
+                            layout.index(px, py, 0),
+                            "{conn:?} ({x}, {y}) dir {dir}"
+                        );
+                        let s = with_topo!(g, t => t.sister(a));
+                        assert_eq!(with_topo!(g, t => t.head(s)), p);
+                        assert_eq!(with_topo!(g, t => t.sister(s)), a);
+                    }
+                }
+            }
+            // A band of the second and third rows of tiles, numbered from its
+            // first node: the same arcs, shifted; those leaving it are skipped.
+            let layer = layout.pw * TILE;
+            let band = with_topo!(g, t => {
+                let b = band_of(t, 2 * layer, layer);
+                (0..2 * layer).map(|i| b.arcs_within(i).map(|a| b.head(a)).collect::<Vec<_>>()).collect::<Vec<_>>()
+            });
+            for (i, heads) in band.iter().enumerate() {
+                let p = i as u32 + layer;
+                let whole: Vec<u32> = with_topo!(g, t => t.arcs(p).map(|a| t.head(a)).collect());
+                let inside: Vec<u32> = whole
+                    .into_iter()
+                    .filter(|&j| (layer..3 * layer).contains(&j))
+                    .map(|j| j - layer)
+                    .collect();
+                assert_eq!(heads, &inside, "{conn:?} band node {i}");
+            }
+        }
     }
 
     /// This crate's tests reset the solver's clock every few hundred rounds
