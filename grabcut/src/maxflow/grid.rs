@@ -143,16 +143,34 @@ impl Layout {
     }
 }
 
-/// A row-major grid's arcs (3-D): arc `p * K + k` points to `p + offset[k]`.
+/// How a grid's arcs find their heads; the rest of a grid's topology follows
+/// from the arcs per node ([`GridTopology`]).
+trait GridSteps: Clone {
+    /// Arcs per node: node `p` has arcs `p * K .. p * K + K`.
+    const K: u32;
+    /// The node arc `a` (of node `a / K`) points to.
+    fn head(&self, a: u32) -> u32;
+}
+
+/// Row-major order (3-D): arc `p * K + k` points to `p + offset[k]`.
 #[derive(Debug, Clone)]
-struct GridTopology<const K: usize> {
+struct RowMajor<const K: usize> {
     offset: [i64; K],
 }
 
-/// Entries of a [`TiledTopology`]'s table: a tile's nodes times (up to) 8 arcs.
+impl<const K: usize> GridSteps for RowMajor<K> {
+    const K: u32 = K as u32;
+    #[inline]
+    fn head(&self, a: u32) -> u32 {
+        let k = K as u32;
+        ((a / k) as i64 + self.offset[(a % k) as usize]) as u32
+    }
+}
+
+/// Entries of a [`Tiled`] table: a tile's nodes times (up to) 8 arcs.
 const TILE_ARCS: usize = (TILE * TILE) as usize * 8;
 
-/// A tiled 2-D grid's arcs ([`Layout`]): arc `a = p * K + k` points to
+/// The tiled layout (2-D, [`Layout`]): arc `a = p * K + k` points to
 /// `p + step[a mod 64 K]`. The step depends on the direction `k` and on the
 /// place of `p` in its tile (`p mod 64`), both read off the arc's low bits
 /// (`K` is 4 or 8), so a head is a shift, a mask, a load from a table of
@@ -161,11 +179,11 @@ const TILE_ARCS: usize = (TILE * TILE) as usize * 8;
 /// a compare for each, took 1.32x the instructions and 1.2x the time on the
 /// 1 MP random 4-connected grid.)
 #[derive(Debug, Clone)]
-struct TiledTopology<const K: usize> {
+struct Tiled<const K: usize> {
     step: [i32; TILE_ARCS],
 }
 
-impl<const K: usize> TiledTopology<K> {
+impl<const K: usize> Tiled<K> {
     /// The steps of `dirs` in a tiled grid `pw` nodes wide (padded).
     fn new(dirs: [(i64, i64, i64); K], pw: u32) -> Self {
         let t = TILE as i32;
@@ -187,52 +205,32 @@ impl<const K: usize> TiledTopology<K> {
     }
 }
 
-impl<const K: usize> Topology for TiledTopology<K> {
-    #[inline]
-    fn arcs(&self, i: u32) -> Range<u32> {
-        let k = K as u32;
-        i * k..i * k + k
-    }
+impl<const K: usize> GridSteps for Tiled<K> {
+    const K: u32 = K as u32;
     #[inline]
     fn head(&self, a: u32) -> u32 {
         let step = self.step[a as usize & ((TILE * TILE) as usize * K - 1)];
         (a / K as u32).wrapping_add_signed(step)
     }
-    #[inline]
-    fn sister(&self, a: u32) -> u32 {
-        let k = K as u32;
-        self.head(a) * k + ((a % k) ^ 1)
-    }
-    #[inline]
-    fn link(&self, _up: u32, down: u32) -> u32 {
-        down
-    }
-    #[inline]
-    fn parent_of(&self, _child: u32, link: u32) -> u32 {
-        link / K as u32
-    }
-    #[inline]
-    fn link_arcs(&self, child: u32, link: u32) -> (u32, u32) {
-        let k = K as u32;
-        (child * k + ((link % k) ^ 1), link)
-    }
 }
 
-impl<const K: usize> Topology for GridTopology<K> {
+/// A grid's arcs: node `p` has arcs `p * K .. p * K + K`, directions in
+/// opposite pairs `(k, k ^ 1)`, heads from the layout's [`GridSteps`].
+#[derive(Debug, Clone)]
+struct GridTopology<S>(S);
+
+impl<S: GridSteps> Topology for GridTopology<S> {
     #[inline]
     fn arcs(&self, i: u32) -> Range<u32> {
-        let k = K as u32;
-        i * k..i * k + k
+        i * S::K..i * S::K + S::K
     }
     #[inline]
     fn head(&self, a: u32) -> u32 {
-        let k = K as u32;
-        ((a / k) as i64 + self.offset[(a % k) as usize]) as u32
+        self.0.head(a)
     }
     #[inline]
     fn sister(&self, a: u32) -> u32 {
-        let k = K as u32;
-        self.head(a) * k + ((a % k) ^ 1)
+        self.head(a) * S::K + ((a % S::K) ^ 1)
     }
     // A node keeps the arc from its parent: the parent is that arc's tail,
     // `link / K`, with no table lookup on the walks up the trees.
@@ -242,12 +240,11 @@ impl<const K: usize> Topology for GridTopology<K> {
     }
     #[inline]
     fn parent_of(&self, _child: u32, link: u32) -> u32 {
-        link / K as u32
+        link / S::K
     }
     #[inline]
     fn link_arcs(&self, child: u32, link: u32) -> (u32, u32) {
-        let k = K as u32;
-        (child * k + ((link % k) ^ 1), link)
+        (child * S::K + ((link % S::K) ^ 1), link)
     }
 }
 
@@ -311,9 +308,9 @@ impl<T: Topology> Topology for BandTopology<T> {
 
 #[derive(Debug, Clone)]
 enum Topo {
-    Four(TiledTopology<4>),
-    Eight(TiledTopology<8>),
-    Six(GridTopology<6>),
+    Four(GridTopology<Tiled<4>>),
+    Eight(GridTopology<Tiled<8>>),
+    Six(GridTopology<RowMajor<6>>),
 }
 
 /// Runs `$body` with `$t` bound to the concrete topology of a `&Topo`.
@@ -422,11 +419,11 @@ impl<C: Capacity> GridGraph<C> {
         }
         let offset = |d: &(i64, i64, i64)| d.0 + d.1 * pw as i64 + d.2 * (pw * ph) as i64;
         let topo = match connectivity {
-            GridConnectivity::Four => Topo::Four(TiledTopology::new(DIRS_4, pw as u32)),
-            GridConnectivity::Eight => Topo::Eight(TiledTopology::new(DIRS_8, pw as u32)),
-            GridConnectivity::Six => Topo::Six(GridTopology {
+            GridConnectivity::Four => Topo::Four(GridTopology(Tiled::new(DIRS_4, pw as u32))),
+            GridConnectivity::Eight => Topo::Eight(GridTopology(Tiled::new(DIRS_8, pw as u32))),
+            GridConnectivity::Six => Topo::Six(GridTopology(RowMajor {
                 offset: DIRS_6.map(|d| offset(&d)),
-            }),
+            })),
         };
         let layout = Layout {
             pw: pw as u32,
