@@ -91,7 +91,9 @@ impl GridConnectivity {
 /// `pz pw ph + (py >> b) (pw << b) + (py & m) << b + (px >> b) << 2b + (px & m)`
 /// with the tile side `1 << b` and `m` one less: `b = 3` in 2-D, and with
 /// `b = 0` (3-D) that is row-major order. The padded extents are multiples of
-/// the tile side, so a band of whole rows of tiles is a range of nodes.
+/// the tile side, so a band of whole rows of tiles is a range of nodes (and a
+/// very narrow grid is mostly padding: one pixel wide, 8 nodes a row against
+/// 3 in row-major order).
 #[derive(Debug, Clone, Copy)]
 struct Layout {
     /// Padded extents.
@@ -1287,6 +1289,8 @@ mod tests {
         for (w, h, d, conn) in [
             (130u32, 140u32, 1u32, GridConnectivity::Four),
             (128, 150, 1, GridConnectivity::Eight),
+            // One tile wide (mostly padding), thousands of rows of tiles.
+            (3, 3000, 1, GridConnectivity::Eight),
             (24, 22, 90, GridConnectivity::Six),
         ] {
             let mut g = if conn == GridConnectivity::Six {
