@@ -879,9 +879,9 @@ const RUNNING: u8 = 1;
 const DONE: u8 = 2;
 
 impl<C: Capacity> GridGraph<C> {
-    /// Nodes per layer and layers along the split direction (y in 2-D, z in
-    /// 3-D: the outermost index, so a range of layers is a range of nodes), if
-    /// the grid is worth solving in parts.
+    /// Nodes per layer and layers along the split direction (rows of tiles
+    /// in 2-D, slices in 3-D: the outermost index, so a range of layers is a
+    /// range of nodes), if the grid is worth solving in parts.
     fn split_layers(&self) -> Option<(usize, usize)> {
         let Layout { pw, ph, pd, .. } = self.layout;
         let (pw, ph, pd) = (pw as usize, ph as usize, pd as usize);
@@ -1103,7 +1103,8 @@ impl<C: Capacity> GridGraph<C> {
 }
 
 /// The first and last layer of the band `from..to` (`layer` nodes each): the
-/// nodes with arcs leaving the band.
+/// nodes with arcs leaving the band, and in 2-D (a layer is a row of tiles)
+/// others beside them, whose tree arcs, checked too, stay inside.
 fn border_nodes(from: usize, to: usize, layer: usize) -> impl Iterator<Item = usize> {
     (from..(from + layer).min(to)).chain(to.saturating_sub(layer).max(from)..to)
 }
