@@ -82,9 +82,10 @@ impl GridConnectivity {
 /// Where the nodes of the padded grid are stored: 2-D grids in 8 x 8 tiles,
 /// the tiles row after row (Jamriška, Sýkora & Hornung's blocked layout), 3-D
 /// grids row-major. With rows stored one after the other, a node's neighbours
-/// above and below are a row away (16 bytes a node: 16 kB on a 1 MP photo),
+/// above and below are a row away (16 bytes a node with i32: 16 kB on a 1 MP photo),
 /// in other lines and other pages; in a tile, a walk up a tree that wanders
-/// a few pixels stays within one kilobyte of nodes and two of residuals.
+/// a few pixels stays within one kilobyte of nodes and one (4-connected) or
+/// two (8-connected) of residuals.
 ///
 /// Node `(px, py, pz)` of the padded grid (interior node `(x, y, z)` is at
 /// `(x + 1, y + 1, z + dz)`) is at
