@@ -148,6 +148,42 @@ proptest! {
         check_flow(&g, &s, &ids)?;
     }
 
+    /// The DIMACS path merges parallel and reverse arcs and folds terminal
+    /// arcs whatever their order in the file: written with the source first,
+    /// the sink last, each edge as two arcs, the arcs shuffled, plus arcs
+    /// that carry nothing (self-loops, into the source, out of the sink) and
+    /// one from source to sink, it gives the reference flow.
+    #[test]
+    fn dimacs_files_in_any_arc_order_give_the_reference_flow(
+        s in spec(10, 20),
+        seed in any::<u64>(),
+        direct in 0i64..5,
+    ) {
+        // DIMACS ids: the source 1, graph node i is i + 2, the sink n + 2.
+        let (src, snk) = (1, s.n + 2);
+        let mut arcs = vec![(src, snk, direct), (2, 2, 7), (2, src, 7), (snk, 2, 7)];
+        for (i, &(a, b)) in s.terminals.iter().enumerate() {
+            arcs.push((src, i + 2, a));
+            arcs.push((i + 2, snk, b));
+        }
+        for &(u, v, c, r) in &s.edges {
+            arcs.push((u + 2, v + 2, c));
+            arcs.push((v + 2, u + 2, r));
+        }
+        let mut draw = xorshift(seed | 1);
+        for k in (1..arcs.len()).rev() {
+            arcs.swap(k, draw(k as i64) as usize);
+        }
+        let mut text = format!("p max {} {}\nn {src} s\nn {snk} t\n", s.n + 2, arcs.len());
+        for (u, v, c) in &arcs {
+            text += &format!("a {u} {v} {c}\n");
+        }
+        let p = dimacs::read(text.as_bytes()).unwrap();
+        let mut built = dimacs::to_graph::<i64>(&p).unwrap();
+        let f = built.graph.maxflow().unwrap() + built.constant;
+        prop_assert_eq!(f, reference_maxflow(&s) + direct);
+    }
+
     #[test]
     fn integer_and_float_capacities_agree(s in spec(10, 20)) {
         let (mut gi, _) = build_i64(&s);

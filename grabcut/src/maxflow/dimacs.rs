@@ -286,9 +286,8 @@ fn reduce(p: &Problem) -> Result<Reduced> {
     }
     let mut tlinks = vec![(0i64, 0i64); inner.len()];
     let mut constant = 0i64;
-    let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(p.arcs.len());
     let (s, t) = (p.source as u32, p.sink as u32);
-    for (k, &(u, v, c)) in p.arcs.iter().enumerate() {
+    for &(u, v, c) in &p.arcs {
         if u == v || v == s || u == t {
             continue;
         }
@@ -300,34 +299,63 @@ fn reduce(p: &Problem) -> Result<Reduced> {
         } else if v == t {
             let n = node_of[u as usize].expect("non-terminal").0 as usize;
             tlinks[n].1 = tlinks[n].1.checked_add(c).ok_or_else(overflow)?;
-        } else {
-            let (a, b) = (
-                node_of[u as usize].expect("inner").0,
-                node_of[v as usize].expect("inner").0,
-            );
-            let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
-            keyed.push((key, k as u32));
         }
     }
-    keyed.sort_unstable();
+    // Edges between graph nodes, grouped by their lower end `lo` (a counting
+    // sort, two passes over the arcs) and ordered by `(hi, arc)` within a
+    // group, so parallel arcs are adjacent and merged in file order. Sorting
+    // all arcs by `(lo, hi)` instead, `grasp maxflow --solver grid` took
+    // 0.25-0.30 s to build the 2.2 M-arc coffee 600 graph (0.18-0.19 s
+    // now) and 1.24 s for the 9 M-arc 8-connected grid (0.54-0.70 s).
+    let ends = |u: u32, v: u32| {
+        let (a, b) = (
+            node_of[u as usize].expect("inner").0,
+            node_of[v as usize].expect("inner").0,
+        );
+        (a.min(b), a.max(b))
+    };
+    let between_nodes = |u: u32, v: u32| u != v && u != s && u != t && v != s && v != t;
+    let mut start = vec![0u32; inner.len() + 1];
+    for &(u, v, _) in &p.arcs {
+        if between_nodes(u, v) {
+            start[ends(u, v).0 as usize + 1] += 1;
+        }
+    }
+    for n in 1..start.len() {
+        start[n] += start[n - 1];
+    }
+    let mut grouped = vec![(0u32, 0u32); start[inner.len()] as usize];
+    let mut fill = start.clone();
+    for (k, &(u, v, _)) in p.arcs.iter().enumerate() {
+        if between_nodes(u, v) {
+            let (lo, hi) = ends(u, v);
+            grouped[fill[lo as usize] as usize] = (hi, k as u32);
+            fill[lo as usize] += 1;
+        }
+    }
+    drop(fill);
     let mut edges: Vec<(u32, u32, i64, i64)> = Vec::new();
-    for &(key, k) in &keyed {
-        let (lo, hi) = ((key >> 32) as u32, key as u32);
-        let (u, _, c) = p.arcs[k as usize];
-        let forward = node_of[u as usize].expect("inner").0 == lo;
-        match edges.last_mut() {
-            Some(e) if e.0 == lo && e.1 == hi => {
-                if forward {
-                    e.2 = e.2.checked_add(c).ok_or_else(overflow)?;
-                } else {
-                    e.3 = e.3.checked_add(c).ok_or_else(overflow)?;
+    for lo in 0..inner.len() {
+        let group = &mut grouped[start[lo] as usize..start[lo + 1] as usize];
+        group.sort_unstable();
+        let lo = lo as u32;
+        for &(hi, k) in group.iter() {
+            let (u, _, c) = p.arcs[k as usize];
+            let forward = node_of[u as usize].expect("inner").0 == lo;
+            match edges.last_mut() {
+                Some(e) if e.0 == lo && e.1 == hi => {
+                    if forward {
+                        e.2 = e.2.checked_add(c).ok_or_else(overflow)?;
+                    } else {
+                        e.3 = e.3.checked_add(c).ok_or_else(overflow)?;
+                    }
                 }
+                _ => edges.push(if forward {
+                    (lo, hi, c, 0)
+                } else {
+                    (lo, hi, 0, c)
+                }),
             }
-            _ => edges.push(if forward {
-                (lo, hi, c, 0)
-            } else {
-                (lo, hi, 0, c)
-            }),
         }
     }
     Ok(Reduced {
