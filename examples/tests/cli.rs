@@ -311,6 +311,38 @@ fn maxflow_solves_and_writes_the_cut() {
 }
 
 #[test]
+fn maxflow_then_resolves_and_reports_medians_of_its_rounds() {
+    let (f1, f2) = (tmp("then1.max"), tmp("then2.max"));
+    let head = "p max 4 5\nn 1 s\nn 4 t\n";
+    let rest = "a 1 3 2\na 2 3 1\na 2 4 2\na 3 4 3\n";
+    std::fs::write(&f1, format!("{head}a 1 2 3\n{rest}")).unwrap();
+    // The source's arc to node 2 drops from 3 to 1: the flow from 5 to 3.
+    std::fs::write(&f2, format!("{head}a 1 2 1\n{rest}")).unwrap();
+    let (f1, f2) = (f1.to_str().unwrap(), f2.to_str().unwrap());
+    for solver in ["bk", "grid"] {
+        let o = grasp(&[
+            "maxflow", f1, "--solver", solver, "--then", f2, "--reps", "3",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v = json(&o);
+        assert_eq!(v["flow"].as_i64(), Some(5));
+        let then = &v["then"];
+        assert_eq!(then["flow"].as_i64(), Some(3), "{then}");
+        assert_eq!(then["fresh_flow"].as_i64(), Some(3));
+        assert_eq!(then["same_cut"].as_bool(), Some(true));
+        assert_eq!(then["changed_terminals"].as_u64(), Some(1));
+        let rounds = then["resolve_all"].as_array().unwrap();
+        assert_eq!(rounds.len(), 3);
+        assert_eq!(then["fresh_solve_all"].as_array().unwrap().len(), 3);
+    }
+    assert_error(
+        &grasp(&["maxflow", f1, "--then", f2, "--reps", "0"]),
+        2,
+        "--reps",
+    );
+}
+
+#[test]
 fn maxflow_bad_files_exit_2_with_the_line() {
     let cases = [
         ("p max 3 1\nn 1 s\nn 3 t\na 1 4 5\n", "line 4"),

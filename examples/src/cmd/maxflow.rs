@@ -31,6 +31,12 @@ pub(crate) struct Args {
     /// problem is also solved from scratch, to compare time and cut.
     #[arg(long, value_name = "FILE2")]
     then: Option<PathBuf>,
+    /// With `--then`: how many times to solve FILE, update and solve again, and
+    /// solve FILE2 from scratch, one after the other; the times reported are
+    /// the medians (as `../shared/peers/maxflow/dyn_grabcut.py` reports
+    /// PyMaxflow's), the rounds' times are listed too.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    reps: u32,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -147,29 +153,31 @@ where
     let second;
     if let Some(path) = &args.then {
         second = read_problem(path).map_err(Failure::Cli)?;
-        let t3 = Instant::now();
-        let changes = (ops.update)(&mut built, &second).map_err(classify)?;
-        let update_s = t3.elapsed().as_secs_f64();
-        let t4 = Instant::now();
-        let reused = built.graph.maxflow().map_err(classify)?;
-        let resolve_s = t4.elapsed().as_secs_f64();
-        let t5 = Instant::now();
-        let mut fresh = (ops.build)(&second).map_err(classify)?;
-        let fresh_build_s = t5.elapsed().as_secs_f64();
-        let t6 = Instant::now();
-        let fresh_flow = fresh.graph.maxflow().map_err(classify)?;
-        let fresh_solve_s = t6.elapsed().as_secs_f64();
-        let same_cut = fresh.cut_bytes::<C>(&second) == built.cut_bytes::<C>(&second);
+        let mut rounds = Vec::new();
+        for round in 0..args.reps {
+            if round > 0 {
+                built = (ops.build)(problem).map_err(classify)?;
+                built.graph.maxflow().map_err(classify)?;
+            }
+            rounds.push(reuse_round::<C, G>(&mut built, &second, &ops)?);
+        }
+        let last = rounds.last().expect("at least one round");
+        let resolve: Vec<f64> = rounds.iter().map(|r| r.resolve_s).collect();
+        let fresh: Vec<f64> = rounds.iter().map(|r| r.fresh_solve_s).collect();
+        let (resolve_s, fresh_solve_s) = (median(&resolve), median(&fresh));
         then = json!({
-            "flow": reused.checked_add(built.constant).ok_or(Failure::Overflow)?,
-            "fresh_flow": fresh_flow.checked_add(fresh.constant).ok_or(Failure::Overflow)?,
-            "same_cut": same_cut,
-            "changed_terminals": changes.terminals,
-            "changed_edges": changes.edges,
-            "update_s": update_s,
+            "flow": last.flow.checked_add(built.constant).ok_or(Failure::Overflow)?,
+            "fresh_flow": last.fresh_flow.checked_add(built.constant).ok_or(Failure::Overflow)?,
+            "same_cut": rounds.iter().all(|r| r.same_cut),
+            "changed_terminals": last.changes.terminals,
+            "changed_edges": last.changes.edges,
+            "update_s": median(&rounds.iter().map(|r| r.update_s).collect::<Vec<_>>()),
             "resolve_s": resolve_s,
-            "fresh_build_s": fresh_build_s,
+            "fresh_build_s": median(&rounds.iter().map(|r| r.fresh_build_s).collect::<Vec<_>>()),
             "fresh_solve_s": fresh_solve_s,
+            "gain": fresh_solve_s / resolve_s,
+            "resolve_all": resolve,
+            "fresh_solve_all": fresh,
         });
         cut_problem = &second;
     }
@@ -198,6 +206,60 @@ where
         })
     );
     Ok(())
+}
+
+/// One round of `--then`: the solved graph `built` updated to `second` and
+/// solved again, and `second` solved from scratch.
+struct Round {
+    changes: dimacs::Changes,
+    flow: i64,
+    fresh_flow: i64,
+    same_cut: bool,
+    update_s: f64,
+    resolve_s: f64,
+    fresh_build_s: f64,
+    fresh_solve_s: f64,
+}
+
+fn reuse_round<C, G>(built: &mut Built<G>, second: &Problem, ops: &Ops<G>) -> Result<Round, Failure>
+where
+    C: Capacity<Flow = i64>,
+    G: MaxFlow<C>,
+{
+    let t3 = Instant::now();
+    let changes = (ops.update)(built, second).map_err(classify)?;
+    let update_s = t3.elapsed().as_secs_f64();
+    let t4 = Instant::now();
+    let flow = built.graph.maxflow().map_err(classify)?;
+    let resolve_s = t4.elapsed().as_secs_f64();
+    let t5 = Instant::now();
+    let mut fresh = (ops.build)(second).map_err(classify)?;
+    let fresh_build_s = t5.elapsed().as_secs_f64();
+    let t6 = Instant::now();
+    let fresh_flow = fresh.graph.maxflow().map_err(classify)?;
+    let fresh_solve_s = t6.elapsed().as_secs_f64();
+    Ok(Round {
+        changes,
+        flow,
+        fresh_flow,
+        same_cut: fresh.cut_bytes::<C>(second) == built.cut_bytes::<C>(second),
+        update_s,
+        resolve_s,
+        fresh_build_s,
+        fresh_solve_s,
+    })
+}
+
+/// The median of a non-empty list (the mean of the middle two if even).
+fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
 }
 
 /// The process's peak resident set (Linux `VmHWM`), if known.
