@@ -33,8 +33,8 @@ pub(crate) struct Args {
     then: Option<PathBuf>,
     /// With `--then`: how many times to solve FILE, update and solve again, and
     /// solve FILE2 from scratch, one after the other; the times reported are
-    /// the medians (as `../shared/peers/maxflow/dyn_grabcut.py` reports
-    /// PyMaxflow's), the rounds' times are listed too.
+    /// the medians (as the peer script `dyn_grabcut.py` reports PyMaxflow's),
+    /// and each round's is listed.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     reps: u32,
 }
@@ -166,8 +166,8 @@ where
         let fresh: Vec<f64> = rounds.iter().map(|r| r.fresh_solve_s).collect();
         let (resolve_s, fresh_solve_s) = (median(&resolve), median(&fresh));
         then = json!({
-            "flow": last.flow.checked_add(built.constant).ok_or(Failure::Overflow)?,
-            "fresh_flow": last.fresh_flow.checked_add(built.constant).ok_or(Failure::Overflow)?,
+            "flow": last.flow,
+            "fresh_flow": last.fresh_flow,
             "same_cut": rounds.iter().all(|r| r.same_cut),
             "changed_terminals": last.changes.terminals,
             "changed_edges": last.changes.edges,
@@ -209,7 +209,8 @@ where
 }
 
 /// One round of `--then`: the solved graph `built` updated to `second` and
-/// solved again, and `second` solved from scratch.
+/// solved again, and `second` solved from scratch (flows with the problem's
+/// constant `s -> t` flow).
 struct Round {
     changes: dimacs::Changes,
     flow: i64,
@@ -238,10 +239,11 @@ where
     let t6 = Instant::now();
     let fresh_flow = fresh.graph.maxflow().map_err(classify)?;
     let fresh_solve_s = t6.elapsed().as_secs_f64();
+    let total = |flow: i64, constant: i64| flow.checked_add(constant).ok_or(Failure::Overflow);
     Ok(Round {
         changes,
-        flow,
-        fresh_flow,
+        flow: total(flow, built.constant)?,
+        fresh_flow: total(fresh_flow, fresh.constant)?,
         same_cut: fresh.cut_bytes::<C>(second) == built.cut_bytes::<C>(second),
         update_s,
         resolve_s,
