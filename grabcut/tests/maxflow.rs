@@ -521,6 +521,61 @@ fn dimacs_errors_name_the_line() {
 }
 
 #[test]
+fn hand_built_problems_are_checked_before_building() {
+    let ok = dimacs::Problem {
+        nodes: 3,
+        source: 0,
+        sink: 2,
+        arcs: vec![(0, 1, 4), (1, 2, 3)],
+    };
+    let mut built = dimacs::to_graph::<i32>(&ok).unwrap();
+    assert_eq!(built.graph.maxflow().unwrap(), 3);
+    let cases = [
+        (
+            dimacs::Problem {
+                arcs: vec![(0, 3, 4)],
+                ..ok.clone()
+            },
+            "out of range",
+        ),
+        (
+            dimacs::Problem {
+                arcs: vec![(0, 1, -4)],
+                ..ok.clone()
+            },
+            "negative",
+        ),
+        (
+            dimacs::Problem {
+                sink: 0,
+                ..ok.clone()
+            },
+            "distinct",
+        ),
+        (
+            dimacs::Problem {
+                source: 5,
+                ..ok.clone()
+            },
+            "distinct",
+        ),
+    ];
+    for (p, needle) in cases {
+        for result in [
+            dimacs::to_graph::<i32>(&p).map(|_| ()),
+            dimacs::to_grid::<i32>(&p).map(|_| ()),
+        ] {
+            match result {
+                Err(Error::Dimacs { line: 0, message }) => {
+                    assert!(message.contains(needle), "{message:?} lacks {needle:?}")
+                }
+                other => panic!("{p:?} gave {other:?}"),
+            }
+        }
+    }
+}
+
+#[test]
 fn dimacs_grid_detection() {
     // A 3x2 4-connected grid, nodes 1..6, s = 7, t = 8.
     let mut text = String::from("p max 8 18\nn 7 s\nn 8 t\n");

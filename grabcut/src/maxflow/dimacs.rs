@@ -271,7 +271,47 @@ struct Reduced {
     constant: i64,
 }
 
+/// Checks what [`read`] guarantees of a problem, for one built by hand (its
+/// fields are public): ids in range, distinct terminals, non-negative
+/// capacities, counts within 32-bit indices.
+fn check(p: &Problem) -> Result<()> {
+    let limit = u64::from(u32::MAX - 3);
+    for (what, count) in [("nodes", p.nodes), ("arcs", p.arcs.len())] {
+        if count as u64 > limit {
+            return Err(Error::TooLarge {
+                what,
+                count: count as u64,
+                limit,
+            });
+        }
+    }
+    if p.source >= p.nodes || p.sink >= p.nodes || p.source == p.sink {
+        return Err(err(
+            0,
+            format!(
+                "the source ({}) and sink ({}) must be distinct nodes below N = {}",
+                p.source, p.sink, p.nodes
+            ),
+        ));
+    }
+    let bad = p
+        .arcs
+        .iter()
+        .enumerate()
+        .find(|&(_, &(u, v, c))| u as usize >= p.nodes || v as usize >= p.nodes || c < 0);
+    if let Some((k, &(u, v, c))) = bad {
+        return Err(err(
+            0,
+            format!(
+                "arc {k} ({u} -> {v}, capacity {c}): an id out of range or a negative capacity"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn reduce(p: &Problem) -> Result<Reduced> {
+    check(p)?;
     let overflow = || Error::Overflow {
         what: "the sum of parallel capacities",
         ty: "i64",
@@ -405,7 +445,10 @@ impl TryFromI64 for f64 {
 ///
 /// # Errors
 /// [`Error::Overflow`] if a capacity, or the sum of an edge's two capacities,
-/// does not fit `C`.
+/// does not fit `C`. A problem built by hand, not by [`read`], may also give
+/// [`Error::Dimacs`] (line 0) for an id out of range, the source equal to
+/// the sink or a negative capacity, and [`Error::TooLarge`] for more nodes
+/// or arcs than 32-bit indices hold.
 pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>> {
     let r = reduce(p)?;
     let mut g = Graph::with_capacity(r.inner.len(), r.edges.len());
@@ -432,8 +475,8 @@ pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>
 /// W, W*H) and every arc is checked to join grid neighbours.
 ///
 /// # Errors
-/// [`Error::NotAGrid`] if the arcs do not form such a grid; [`Error::Overflow`]
-/// as [`to_graph`].
+/// [`Error::NotAGrid`] if the arcs do not form such a grid; the others as
+/// [`to_graph`].
 pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<C>>> {
     let r = reduce(p)?;
     let n = r.inner.len() as u64;
@@ -562,7 +605,8 @@ where
 /// solve continues from the current flow and trees.
 ///
 /// # Errors
-/// [`Error::Dimacs`] (line 0) if the topology differs; [`Error::Overflow`].
+/// [`Error::Dimacs`] (line 0) if the topology differs; the others as
+/// [`to_graph`].
 pub fn update_graph<C: Capacity + TryFromI64>(
     built: &mut Built<Graph<C>>,
     p: &Problem,
