@@ -162,8 +162,8 @@ where
             rounds.push(reuse_round::<C, G>(&mut built, &second, &ops)?);
         }
         let last = rounds.last().expect("at least one round");
-        let resolve: Vec<f64> = rounds.iter().map(|r| r.resolve_s).collect();
-        let fresh: Vec<f64> = rounds.iter().map(|r| r.fresh_solve_s).collect();
+        let all = |time: fn(&Round) -> f64| rounds.iter().map(time).collect::<Vec<_>>();
+        let (resolve, fresh) = (all(|r| r.resolve_s), all(|r| r.fresh_solve_s));
         let (resolve_s, fresh_solve_s) = (median(&resolve), median(&fresh));
         then = json!({
             "flow": last.flow,
@@ -171,9 +171,9 @@ where
             "same_cut": rounds.iter().all(|r| r.same_cut),
             "changed_terminals": last.changes.terminals,
             "changed_edges": last.changes.edges,
-            "update_s": median(&rounds.iter().map(|r| r.update_s).collect::<Vec<_>>()),
+            "update_s": median(&all(|r| r.update_s)),
             "resolve_s": resolve_s,
-            "fresh_build_s": median(&rounds.iter().map(|r| r.fresh_build_s).collect::<Vec<_>>()),
+            "fresh_build_s": median(&all(|r| r.fresh_build_s)),
             "fresh_solve_s": fresh_solve_s,
             "gain": fresh_solve_s / resolve_s,
             "resolve_all": resolve,
