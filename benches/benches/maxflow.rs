@@ -2,7 +2,9 @@
 //! `../shared/peers/maxflow/gen_graphs.py`, generated here from a seed (smaller,
 //! so a run stays short): a GrabCut-like 8-connected image graph, random 4- and
 //! 8-connected grids, and a 6-connected volume. Each on the general graph (`bk`)
-//! and the implicit grid (`grid`).
+//! and the implicit grid (`grid`). Beside them, a GENRMF graph (Goldberg's
+//! frames: strong arcs within a frame, weak random ones between frames), the
+//! kind BK is slow on, solved by BK and by push-relabel.
 
 use std::hint::black_box;
 
@@ -179,7 +181,65 @@ fn bench_family<G: MaxFlow<i32> + Clone>(
     group.finish();
 }
 
+/// A GENRMF graph of `b` frames of `a` x `a` nodes: the source feeds the
+/// first node, the sink drains the last.
+fn genrmf(a: u32, b: u32, seed: u64) -> Graph<i32> {
+    let mut rng = XorShift::new(seed);
+    let n = a * a * b;
+    let mut g = Graph::with_capacity(n as usize, 3 * n as usize);
+    g.try_add_nodes(n as usize).expect("fits");
+    let at = |f: u32, x: u32, y: u32| NodeId::new(f * a * a + y * a + x);
+    let big = 100 * (a * a) as i32;
+    for f in 0..b {
+        for y in 0..a {
+            for x in 0..a {
+                if x + 1 < a {
+                    g.add_edge(at(f, x, y), at(f, x + 1, y), big, big)
+                        .expect("valid");
+                }
+                if y + 1 < a {
+                    g.add_edge(at(f, x, y), at(f, x, y + 1), big, big)
+                        .expect("valid");
+                }
+                if f + 1 < b {
+                    let (x2, y2) = (
+                        (rng.next_u64() % u64::from(a)) as u32,
+                        (rng.next_u64() % u64::from(a)) as u32,
+                    );
+                    let cap = 1 + (rng.next_u64() % 100) as i32;
+                    g.add_edge(at(f, x, y), at(f + 1, x2, y2), cap, 0)
+                        .expect("valid");
+                }
+            }
+        }
+    }
+    g.set_terminal_capacities(at(0, 0, 0), i32::MAX / 2, 0)
+        .expect("valid");
+    g.set_terminal_capacities(at(b - 1, a - 1, a - 1), 0, i32::MAX / 2)
+        .expect("valid");
+    g.prepare();
+    g
+}
+
 fn maxflow(c: &mut Criterion) {
+    let mut group = c.benchmark_group("maxflow/genrmf_16x16x32");
+    group.sample_size(10);
+    let g = genrmf(16, 32, 5);
+    group.bench_function("bk", |b| {
+        b.iter_batched(
+            || g.clone(),
+            |mut g| black_box(g.maxflow().expect("no overflow")),
+            BatchSize::LargeInput,
+        )
+    });
+    group.bench_function("push_relabel", |b| {
+        b.iter_batched(
+            || g.clone(),
+            |mut g| black_box(g.maxflow_push_relabel().expect("no overflow")),
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
     let families = [
         (
             "grabcut8_512",

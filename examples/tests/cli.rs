@@ -285,7 +285,7 @@ fn maxflow_solves_and_writes_the_cut() {
     )
     .unwrap();
     let cut = tmp("tiny.cut");
-    for solver in ["bk", "grid"] {
+    for solver in ["bk", "grid", "pr"] {
         let o = grasp(&[
             "maxflow",
             f.to_str().unwrap(),
@@ -300,6 +300,7 @@ fn maxflow_solves_and_writes_the_cut() {
         }
         let v = json(&o);
         assert_eq!(v["flow"].as_i64(), Some(5));
+        assert_eq!(v["solver"].as_str(), Some(solver));
         assert_eq!(
             (v["nodes"].as_u64(), v["arcs"].as_u64()),
             (Some(4), Some(5))
@@ -319,7 +320,7 @@ fn maxflow_then_resolves_and_reports_medians_of_its_rounds() {
     // The source's arc to node 2 drops from 3 to 1: the flow from 5 to 3.
     std::fs::write(&f2, format!("{head}a 1 2 1\n{rest}")).unwrap();
     let (f1, f2) = (f1.to_str().unwrap(), f2.to_str().unwrap());
-    for solver in ["bk", "grid"] {
+    for solver in ["bk", "grid", "pr"] {
         let o = grasp(&[
             "maxflow", f1, "--solver", solver, "--then", f2, "--reps", "3",
         ]);

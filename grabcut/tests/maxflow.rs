@@ -148,6 +148,33 @@ proptest! {
         check_flow(&g, &s, &ids)?;
     }
 
+    /// Push-relabel gives the reference flow, its cut, and a conserved flow
+    /// within the capacities (its excess returned); BK then continues from
+    /// it: after random capacity changes, a re-solve equals a fresh solve.
+    #[test]
+    fn push_relabel_equals_reference_and_bk_continues_from_it(
+        s in spec(12, 20),
+        changes in prop::collection::vec((any::<prop::sample::Index>(), 0i64..=20, 0i64..=20), 0..6),
+    ) {
+        let (mut g, ids) = build_i64(&s);
+        let f = g.maxflow_push_relabel().unwrap();
+        prop_assert_eq!(f, reference_maxflow(&s));
+        prop_assert_eq!(g.flow(), f);
+        prop_assert_eq!(cut_capacity(&g, &s), f);
+        check_flow(&g, &s, &ids)?;
+        let mut s2 = s.clone();
+        for (at, a, b) in &changes {
+            let i = at.index(s.n);
+            s2.terminals[i] = (*a, *b);
+            g.set_terminal_capacities(NodeId::new(i as u32), *a, *b).unwrap();
+        }
+        // (After a lowered capacity the terminal residuals are
+        // reparameterised, so `check_flow`'s bounds do not apply.)
+        let f2 = g.maxflow().unwrap();
+        prop_assert_eq!(f2, reference_maxflow(&s2));
+        prop_assert_eq!(cut_capacity(&g, &s2), f2);
+    }
+
     /// The DIMACS path merges parallel and reverse arcs and folds terminal
     /// arcs whatever their order in the file: written with the source first,
     /// the sink last, each edge as two arcs, the arcs shuffled, plus arcs
@@ -900,4 +927,166 @@ fn thread_count_changes_no_residual_unless_the_split_is_adaptive() {
     grid.set_adaptive_split(true);
     let (flow, sides, _) = solve_in_pool(&grid, 2);
     assert_eq!((flow, sides), (one.0, one.1));
+}
+
+/// GENRMF-like frames (`a` x `a` nodes, strong arcs within a frame, weak
+/// random ones between frames), random sparse graphs and a mix of both, big
+/// enough for push-relabel's global relabels and gaps: the same flow as BK,
+/// a cut of that capacity, a conserved flow within the capacities; then BK
+/// continues from it after terminal changes, as from its own solve.
+#[test]
+fn push_relabel_equals_bk_on_larger_graphs() {
+    let mut draw = xorshift(0x2545_f491_4f6c_dd1d);
+    let genrmf = |a: usize, b: usize, draw: &mut dyn FnMut(i64) -> i64| {
+        let n = a * a * b;
+        let mut s = Spec {
+            n,
+            terminals: vec![(0, 0); n],
+            edges: vec![],
+        };
+        let at = |f: usize, x: usize, y: usize| f * a * a + y * a + x;
+        for f in 0..b {
+            for y in 0..a {
+                for x in 0..a {
+                    let big = 100 * (a * a) as i64;
+                    if x + 1 < a {
+                        s.edges.push((at(f, x, y), at(f, x + 1, y), big, big));
+                    }
+                    if y + 1 < a {
+                        s.edges.push((at(f, x, y), at(f, x, y + 1), big, big));
+                    }
+                    if f + 1 < b {
+                        let (x2, y2) = (draw(a as i64 - 1) as usize, draw(a as i64 - 1) as usize);
+                        s.edges
+                            .push((at(f, x, y), at(f + 1, x2, y2), 1 + draw(99), 0));
+                    }
+                }
+            }
+        }
+        s.terminals[0] = (i64::from(i32::MAX), 0);
+        s.terminals[n - 1] = (0, i64::from(i32::MAX));
+        s
+    };
+    let sparse = |n: usize, m: usize, draw: &mut dyn FnMut(i64) -> i64| {
+        let mut s = Spec {
+            n,
+            terminals: (0..n)
+                .map(|_| match draw(9) {
+                    0 => (draw(500), 0),
+                    1 => (0, draw(500)),
+                    _ => (0, 0),
+                })
+                .collect(),
+            edges: vec![],
+        };
+        while s.edges.len() < m {
+            let (u, v) = (draw(n as i64 - 1) as usize, draw(n as i64 - 1) as usize);
+            if u != v {
+                s.edges.push((u, v, draw(100), draw(3) * draw(100)));
+            }
+        }
+        s
+    };
+    let mut cases = vec![genrmf(6, 12, &mut draw), genrmf(9, 5, &mut draw)];
+    cases.push(sparse(3000, 12_000, &mut draw));
+    cases.push(sparse(800, 1600, &mut draw));
+    let mut mixed = genrmf(5, 8, &mut draw);
+    for t in mixed.terminals.iter_mut().skip(7).step_by(11) {
+        *t = (draw(300), draw(300));
+    }
+    cases.push(mixed);
+    for (k, s) in cases.iter().enumerate() {
+        let (mut bk, _) = build_i64(s);
+        let expected = bk.maxflow().unwrap();
+        assert!(expected > 0, "case {k} has no flow to find");
+        let (mut g, ids) = build_i64(s);
+        let f = g.maxflow_push_relabel().unwrap();
+        assert_eq!(f, expected, "case {k}");
+        assert_eq!(cut_capacity(&g, s), f, "case {k}");
+        check_flow(&g, s, &ids).unwrap_or_else(|e| panic!("case {k}: {e}"));
+        let mut s2 = s.clone();
+        for _ in 0..20 {
+            let i = draw(s.n as i64 - 1) as usize;
+            s2.terminals[i] = (draw(400), draw(400));
+            g.set_terminal_capacities(NodeId::new(i as u32), s2.terminals[i].0, s2.terminals[i].1)
+                .unwrap();
+        }
+        let (mut fresh, _) = build_i64(&s2);
+        let f2 = g.maxflow().unwrap();
+        assert_eq!(f2, fresh.maxflow().unwrap(), "case {k} reused");
+        assert_eq!(cut_capacity(&g, &s2), f2, "case {k} reused");
+    }
+}
+
+/// Push-relabel on i32, i64, f32 and f64 capacities of one integer-valued
+/// graph: the same flow and the same cut.
+#[test]
+fn push_relabel_agrees_across_capacity_types() {
+    fn solve<C: grabcut::maxflow::Capacity>(s: &Spec, c: impl Fn(i64) -> C) -> (f64, Vec<Segment>) {
+        let mut g = Graph::<C>::new();
+        g.try_add_nodes(s.n).unwrap();
+        for (i, &(a, b)) in s.terminals.iter().enumerate() {
+            g.set_terminal_capacities(NodeId::new(i as u32), c(a), c(b))
+                .unwrap();
+        }
+        for &(u, v, cu, cv) in &s.edges {
+            g.add_edge(NodeId::new(u as u32), NodeId::new(v as u32), c(cu), c(cv))
+                .unwrap();
+        }
+        let f = g.maxflow_push_relabel().unwrap();
+        let cut = (0..s.n)
+            .map(|i| g.segment(NodeId::new(i as u32)).unwrap())
+            .collect();
+        (C::flow_as_f64(f), cut)
+    }
+    let mut draw = xorshift(77);
+    let n = 1500;
+    let s = Spec {
+        n,
+        terminals: (0..n)
+            .map(|_| (draw(3) * draw(200), draw(3) * draw(200)))
+            .collect(),
+        edges: vec![],
+    };
+    let mut s = s;
+    for _ in 0..6 * n {
+        let (u, v) = (draw(n as i64 - 1) as usize, draw(n as i64 - 1) as usize);
+        if u != v {
+            s.edges.push((u, v, draw(60), draw(60)));
+        }
+    }
+    let reference = solve(&s, |x| x);
+    assert_eq!(reference.0, reference_maxflow_f64(&s));
+    assert_eq!(solve(&s, |x| x as i32), reference);
+    assert_eq!(solve(&s, |x| x as f32), reference);
+    assert_eq!(solve(&s, |x| x as f64), reference);
+}
+
+/// BK's flow as f64, the reference for [`push_relabel_agrees_across_capacity_types`]
+/// (Edmonds-Karp on a dense matrix would take too long at this size).
+fn reference_maxflow_f64(s: &Spec) -> f64 {
+    let (mut g, _) = build_i64(s);
+    g.maxflow().unwrap() as f64
+}
+
+/// Excesses that could outgrow the flow type are an error, never a wrapped
+/// flow, found before anything changes: BK then solves the same graph.
+#[test]
+fn push_relabel_overflow_is_an_error_and_leaves_the_graph_as_it_was() {
+    let mut g = Graph::<i64>::new();
+    let (a, b, c, d) = (g.add_node(), g.add_node(), g.add_node(), g.add_node());
+    g.set_terminal_capacities(a, i64::MAX, 0).unwrap();
+    g.set_terminal_capacities(b, i64::MAX, 0).unwrap();
+    g.add_edge(a, c, i64::MAX, 0).unwrap();
+    g.add_edge(b, c, i64::MAX, 0).unwrap();
+    g.add_edge(c, d, 5, 0).unwrap();
+    g.set_terminal_capacities(d, 0, 7).unwrap();
+    let e = g.maxflow_push_relabel().unwrap_err();
+    assert!(matches!(e, Error::Overflow { .. }), "{e}");
+    assert_eq!(g.maxflow().unwrap(), 5);
+    // Within the bounds (one edge into c at i64::MAX), push-relabel solves.
+    g.set_edge_capacities(EdgeId::new(1), 0, 0).unwrap();
+    g.set_terminal_capacities(d, 0, 9).unwrap();
+    g.set_terminal_capacities(b, 0, 0).unwrap();
+    assert_eq!(g.maxflow_push_relabel().unwrap(), 5);
 }

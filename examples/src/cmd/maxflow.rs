@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use grabcut::Error;
 use grabcut::maxflow::dimacs::{self, Built, Problem, TryFromI64};
-use grabcut::maxflow::{Capacity, GridGraph, MaxFlow};
+use grabcut::maxflow::{Capacity, Graph, GridGraph, MaxFlow};
 use serde_json::json;
 
 use crate::cli_error::CliError;
@@ -18,7 +18,9 @@ pub(crate) struct Args {
     file: PathBuf,
     /// `bk`: the general-graph solver; `grid`: the implicit-grid solver (the
     /// non-terminal nodes must form a row-major 4-/8-connected 2-D or 6-connected
-    /// 3-D grid).
+    /// 3-D grid); `pr`: push-relabel on the general graph (faster than BK where
+    /// flow travels far through narrow passages, as in GENRMF or random sparse
+    /// graphs; with `--then`, the second solve is BK's, reusing its flow).
     #[arg(long, value_enum, default_value_t = Solver::Bk)]
     solver: Solver,
     /// Write the cut here: one ASCII `0` (source side) or `1` (sink side) per node
@@ -45,6 +47,8 @@ enum Solver {
     Bk,
     /// Implicit grid.
     Grid,
+    /// Push-relabel on the general graph.
+    Pr,
 }
 
 fn input_error(e: Error) -> CliError {
@@ -93,14 +97,20 @@ where
 {
     let t1 = Instant::now();
     match solver {
-        Solver::Bk => {
+        Solver::Bk | Solver::Pr => {
             let built = dimacs::to_graph::<C>(problem).map_err(classify)?;
             let heap = built.graph.heap_bytes();
+            let (name, solve) = if solver == Solver::Pr {
+                ("pr", Graph::maxflow_push_relabel as Solve<Graph<C>>)
+            } else {
+                ("bk", Graph::maxflow as Solve<Graph<C>>)
+            };
             let ops = Ops {
                 build: dimacs::to_graph::<C>,
                 update: dimacs::update_graph::<C>,
+                solve,
             };
-            finish(problem, built, heap, t1, read_s, "bk", args, ops)
+            finish(problem, built, heap, t1, read_s, name, args, ops)
         }
         Solver::Grid => {
             let built = to_grid::<C>(problem).map_err(classify)?;
@@ -108,6 +118,7 @@ where
             let ops = Ops {
                 build: to_grid::<C>,
                 update: dimacs::update_grid::<C>,
+                solve: GridGraph::maxflow,
             };
             finish(problem, built, heap, t1, read_s, "grid", args, ops)
         }
@@ -122,11 +133,16 @@ fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> grabcut::Result<Built<GridG
     Ok(built)
 }
 
-/// How to build a backend's graph from a problem and how to update it.
+/// How to build a backend's graph from a problem, solve it from scratch and
+/// update it (a re-solve after an update is always [`MaxFlow::maxflow`]).
 struct Ops<G> {
     build: fn(&Problem) -> grabcut::Result<Built<G>>,
     update: fn(&mut Built<G>, &Problem) -> grabcut::Result<dimacs::Changes>,
+    solve: Solve<G>,
 }
+
+/// A solve from scratch of a backend's graph.
+type Solve<G> = fn(&mut G) -> grabcut::Result<i64>;
 
 #[allow(clippy::too_many_arguments)]
 fn finish<C, G>(
@@ -145,7 +161,7 @@ where
 {
     let build_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let flow = built.graph.maxflow().map_err(classify)?;
+    let flow = (ops.solve)(&mut built.graph).map_err(classify)?;
     let solve_s = t2.elapsed().as_secs_f64();
     let total = flow.checked_add(built.constant).ok_or(Failure::Overflow)?;
     let mut then = serde_json::Value::Null;
@@ -157,7 +173,7 @@ where
         for round in 0..args.reps {
             if round > 0 {
                 built = (ops.build)(problem).map_err(classify)?;
-                built.graph.maxflow().map_err(classify)?;
+                (ops.solve)(&mut built.graph).map_err(classify)?;
             }
             rounds.push(reuse_round::<C, G>(&mut built, &second, &ops)?);
         }
@@ -237,7 +253,7 @@ where
     let mut fresh = (ops.build)(second).map_err(classify)?;
     let fresh_build_s = t5.elapsed().as_secs_f64();
     let t6 = Instant::now();
-    let fresh_flow = fresh.graph.maxflow().map_err(classify)?;
+    let fresh_flow = (ops.solve)(&mut fresh.graph).map_err(classify)?;
     let fresh_solve_s = t6.elapsed().as_secs_f64();
     let total = |flow: i64, constant: i64| flow.checked_add(constant).ok_or(Failure::Overflow);
     Ok(Round {

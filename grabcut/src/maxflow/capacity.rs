@@ -66,6 +66,8 @@ pub trait Capacity:
     fn as_f64(self) -> f64;
     /// A flow as f64.
     fn flow_as_f64(flow: Self::Flow) -> f64;
+    /// A flow as a capacity, `None` if it does not fit (floats round).
+    fn from_flow(flow: Self::Flow) -> Option<Self>;
 }
 
 macro_rules! int_capacity {
@@ -119,6 +121,10 @@ macro_rules! int_capacity {
             }
             fn flow_as_f64(flow: $flow) -> f64 {
                 flow as f64
+            }
+            #[inline]
+            fn from_flow(flow: $flow) -> Option<Self> {
+                <$t>::try_from(flow).ok()
             }
         }
     };
@@ -178,6 +184,11 @@ macro_rules! float_capacity {
             }
             fn flow_as_f64(flow: f64) -> f64 {
                 flow
+            }
+            #[inline]
+            fn from_flow(flow: f64) -> Option<Self> {
+                #[allow(clippy::cast_possible_truncation)]
+                Some(flow as $t).filter(|c| c.is_finite())
             }
         }
     };

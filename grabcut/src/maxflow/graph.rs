@@ -318,6 +318,110 @@ impl<C: Capacity> Graph<C> {
         }
     }
 
+    /// Solves by push-relabel instead of BK, from the current flow; returns
+    /// the maximum flow, and leaves the graph as [`MaxFlow::maxflow`] would:
+    /// the same flow value and cut, residuals of a maximum flow, search trees
+    /// from which a later [`MaxFlow::maxflow`] continues after capacity
+    /// changes.
+    ///
+    /// Use it where BK is slow: graphs whose flow travels far through narrow
+    /// passages, such as Goldberg's GENRMF frames or random sparse graphs (a
+    /// 32 x 32 x 64 GENRMF graph of 65 k nodes: 3.3 s by BK, 0.12 s by this).
+    /// On vision graphs (grids, GrabCut) BK is the faster one.
+    ///
+    /// Push-relabel's first phase ends with a maximum preflow: the flow
+    /// value is known, but some nodes that cannot reach the sink hold flow
+    /// they could not pass on. Its second phase returns that excess to the
+    /// source links it came from; here BK does it, on the residual graph,
+    /// with the excesses as sources and the source links' flows as sinks (the
+    /// flow's paths, reversed, carry it all back). BK then grows its trees on
+    /// the flow (finding no path), so that the cut and any later solve are
+    /// its own.
+    ///
+    /// ```
+    /// use grabcut::maxflow::{Graph, MaxFlow, Segment};
+    /// let mut g = Graph::<i32>::new();
+    /// let (a, b, c) = (g.add_node(), g.add_node(), g.add_node());
+    /// g.set_terminal_capacities(a, 9, 0)?;
+    /// g.set_terminal_capacities(c, 0, 9)?;
+    /// g.add_edge(a, b, 4, 0)?;
+    /// g.add_edge(b, c, 3, 0)?;
+    /// assert_eq!(g.maxflow_push_relabel()?, 3);
+    /// assert_eq!(g.segment(b), Some(Segment::Source));
+    /// assert_eq!(g.segment(c), Some(Segment::Sink));
+    /// // Later solves reuse this flow, as after any solve.
+    /// g.add_edge(a, c, 2, 0)?;
+    /// assert_eq!(g.maxflow()?, 5);
+    /// # Ok::<(), grabcut::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::Overflow`] if a node could hold more excess than `C` holds
+    /// (its source residual plus the residuals into it), or the flow could
+    /// outgrow `C::Flow` (the flow so far plus every source residual): both
+    /// are checked before anything changes, so the graph is left as it was.
+    pub fn maxflow_push_relabel(&mut self) -> Result<C::Flow> {
+        self.build();
+        let n = self.core.nodes() as u32;
+        let mut tr: Vec<C> = (0..n).map(|i| self.core.tr(i)).collect();
+        self.check_push_relabel_bounds(&tr)?;
+        // The flow phase one sends down each source link: all of it.
+        let sent: Vec<C> = tr
+            .iter()
+            .map(|&t| if t > C::ZERO { t } else { C::ZERO })
+            .collect();
+        let mut excess = Vec::new();
+        let pushed =
+            super::pushrelabel::max_preflow(&self.csr, &mut tr, &mut self.core.rcap, &mut excess)?;
+        // Phase two by BK: each node's excess as source residual, the flow
+        // its own source link carries as sink residual (in one signed
+        // residual, the node first takes back what it can itself). The
+        // bounds checked above make every excess fit `C`.
+        for (i, (&e, &f)) in excess.iter().zip(&sent).enumerate() {
+            let e = C::from_flow(e).filter(|&e| e > C::ZERO).unwrap_or(C::ZERO);
+            self.core.nodes[i].tr = e.sub(f);
+        }
+        let flow = std::mem::replace(&mut self.core.flow, C::ZERO_FLOW);
+        self.core.solve(&self.csr, false)?;
+        // What each source link took back is its flow plus what is left of
+        // its sink residual; nodes without one keep phase one's residual.
+        for (i, (&t, &f)) in tr.iter().zip(&sent).enumerate() {
+            let left = self.core.tr(i as u32);
+            debug_assert!(left <= C::ZERO, "excess left after phase two");
+            self.core.nodes[i].tr = if f > C::ZERO { f.add(left) } else { t };
+        }
+        self.core.flow = C::flow_sum(flow, pushed).ok_or(Error::Overflow {
+            what: "the flow",
+            ty: std::any::type_name::<C::Flow>(),
+        })?;
+        self.core.solve(&self.csr, false)
+    }
+
+    /// The bounds under which [`Graph::maxflow_push_relabel`] cannot
+    /// overflow: each node's source residual plus the residuals into it fit
+    /// `C` (no excess is larger), and the flow plus every source residual
+    /// fits `C::Flow` (phase one sends at most that).
+    fn check_push_relabel_bounds(&self, tr: &[C]) -> Result<()> {
+        let overflow = |ty| Error::Overflow {
+            what: "push-relabel's excess or flow",
+            ty,
+        };
+        let mut total = self.core.flow;
+        for (v, &t) in (0u32..).zip(tr) {
+            let source = if t > C::ZERO { t } else { C::ZERO };
+            let mut bound = source.to_flow();
+            for a in self.csr.arcs(v) {
+                let into = self.core.rcap[self.csr.sister(a) as usize];
+                bound = C::flow_add(bound, into)
+                    .ok_or_else(|| overflow(std::any::type_name::<C::Flow>()))?;
+            }
+            C::from_flow(bound).ok_or_else(|| overflow(std::any::type_name::<C>()))?;
+            total = C::flow_add(total, source)
+                .ok_or_else(|| overflow(std::any::type_name::<C::Flow>()))?;
+        }
+        Ok(())
+    }
+
     /// Bytes of heap memory the graph holds now.
     #[must_use]
     pub fn heap_bytes(&self) -> usize {

@@ -19,6 +19,10 @@
 //!   through a free `j` (a reused solve: among the changed nodes only):
 //!   BK would find each by growing trees, and then repair the trees its
 //!   saturation breaks.
+//! * For graphs unlike vision's, where flow travels far through narrow
+//!   passages (GENRMF frames, random sparse graphs), BK's adoptions degrade;
+//!   [`Graph::maxflow_push_relabel`] solves those by push-relabel and leaves
+//!   the same state a BK solve would (so reuse works after it too).
 //! * The cut: [`MaxFlow::segment`] gives each node's side. Nodes that neither tree
 //!   reached are on the source side (as BK's default).
 //!
@@ -43,6 +47,7 @@ mod core;
 pub mod dimacs;
 mod graph;
 mod grid;
+mod pushrelabel;
 
 pub use capacity::Capacity;
 pub use graph::Graph;
