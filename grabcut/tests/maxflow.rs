@@ -1056,17 +1056,12 @@ fn push_relabel_agrees_across_capacity_types() {
         }
     }
     let reference = solve(&s, |x| x);
-    assert_eq!(reference.0, reference_maxflow_f64(&s));
+    // BK's flow (Edmonds-Karp on a dense matrix would take too long here).
+    let (mut bk, _) = build_i64(&s);
+    assert_eq!(reference.0, bk.maxflow().unwrap() as f64);
     assert_eq!(solve(&s, |x| x as i32), reference);
     assert_eq!(solve(&s, |x| x as f32), reference);
     assert_eq!(solve(&s, |x| x as f64), reference);
-}
-
-/// BK's flow as f64, the reference for [`push_relabel_agrees_across_capacity_types`]
-/// (Edmonds-Karp on a dense matrix would take too long at this size).
-fn reference_maxflow_f64(s: &Spec) -> f64 {
-    let (mut g, _) = build_i64(s);
-    g.maxflow().unwrap() as f64
 }
 
 /// Excesses that could outgrow the flow type are an error, never a wrapped

@@ -187,7 +187,7 @@ macro_rules! float_capacity {
             }
             #[inline]
             fn from_flow(flow: f64) -> Option<Self> {
-                #[allow(clippy::cast_possible_truncation)]
+                // An f32 rounds to the nearest; past its range it is infinite.
                 Some(flow as $t).filter(|c| c.is_finite())
             }
         }

@@ -326,7 +326,8 @@ impl<C: Capacity> Graph<C> {
     ///
     /// Use it where BK is slow: graphs whose flow travels far through narrow
     /// passages, such as Goldberg's GENRMF frames or random sparse graphs (a
-    /// 32 x 32 x 64 GENRMF graph of 65 k nodes: 3.3 s by BK, 0.12 s by this).
+    /// 32 x 32 x 64 GENRMF graph of 65 k nodes: 3.8 s by our BK, 0.15 s by
+    /// this, in two benchmark runs one after the other).
     /// On vision graphs (grids, GrabCut) BK is the faster one.
     ///
     /// Push-relabel's first phase ends with a maximum preflow: the flow
@@ -370,25 +371,31 @@ impl<C: Capacity> Graph<C> {
             .iter()
             .map(|&t| if t > C::ZERO { t } else { C::ZERO })
             .collect();
-        let mut excess = Vec::new();
-        let pushed =
-            super::pushrelabel::max_preflow(&self.csr, &mut tr, &mut self.core.rcap, &mut excess)?;
-        // Phase two by BK: each node's excess as source residual, the flow
-        // its own source link carries as sink residual (in one signed
-        // residual, the node first takes back what it can itself). The
-        // bounds checked above make every excess fit `C`.
-        for (i, (&e, &f)) in excess.iter().zip(&sent).enumerate() {
-            let e = C::from_flow(e).filter(|&e| e > C::ZERO).unwrap_or(C::ZERO);
-            self.core.nodes[i].tr = e.sub(f);
+        let (pushed, excess) =
+            super::pushrelabel::max_preflow(&self.csr, &mut tr, &mut self.core.rcap)?;
+        let flow = self.core.flow;
+        if excess.iter().any(|&e| e > C::ZERO_FLOW) {
+            // Phase two by BK: each node's excess as source residual, the
+            // flow its own source link carries as sink residual (in one
+            // signed residual, the node first takes back what it can
+            // itself). The bounds checked above make every excess fit `C`.
+            for (i, (&e, &f)) in excess.iter().zip(&sent).enumerate() {
+                let e = C::from_flow(e).filter(|&e| e > C::ZERO).unwrap_or(C::ZERO);
+                self.core.nodes[i].tr = e.sub(f);
+            }
+            self.core.solve(&self.csr, false)?;
+            // What each source link took back is its flow plus what is left
+            // of its sink residual; nodes without one keep phase one's.
+            for (t, (i, &f)) in tr.iter_mut().zip(sent.iter().enumerate()) {
+                let left = self.core.tr(i as u32);
+                debug_assert!(left <= C::ZERO, "excess left after phase two");
+                if f > C::ZERO {
+                    *t = f.add(left);
+                }
+            }
         }
-        let flow = std::mem::replace(&mut self.core.flow, C::ZERO_FLOW);
-        self.core.solve(&self.csr, false)?;
-        // What each source link took back is its flow plus what is left of
-        // its sink residual; nodes without one keep phase one's residual.
-        for (i, (&t, &f)) in tr.iter().zip(&sent).enumerate() {
-            let left = self.core.tr(i as u32);
-            debug_assert!(left <= C::ZERO, "excess left after phase two");
-            self.core.nodes[i].tr = if f > C::ZERO { f.add(left) } else { t };
+        for (i, &t) in tr.iter().enumerate() {
+            self.core.nodes[i].tr = t;
         }
         self.core.flow = C::flow_sum(flow, pushed).ok_or(Error::Overflow {
             what: "the flow",

@@ -4,9 +4,10 @@
 //! trees that change a little at a time. On graphs where flow has far to go
 //! through narrow passages (Goldberg's GENRMF frames, random sparse graphs)
 //! its adoptions walk ever longer tree paths that lead to other orphans: on
-//! a 32 x 32 x 64 GENRMF graph (65 k nodes, 0.3 M arcs) our BK took 3.3 s,
-//! Kolmogorov's 14 s, Hochbaum's pseudoflow 0.11 s and this 0.12 s (one
-//! `bench_peers.py` run, medians of 3, on the project's 2-core VM).
+//! a 32 x 32 x 64 GENRMF graph (65 k nodes, 0.3 M arcs), in one
+//! `bench_peers.py` run (medians of 3, the project's 2-core VM),
+//! Kolmogorov's BK took 15.4 s, Hochbaum's pseudoflow 0.14 s and this 0.15 s;
+//! in the run after it our BK took 3.8 s, Kolmogorov's 16.1 s.
 //!
 //! This is Goldberg & Tarjan's push-relabel ("A new approach to the
 //! maximum-flow problem", JACM 1988) as Cherkassky & Goldberg made it fast
@@ -105,9 +106,9 @@ impl<F: Copy> State<F> {
 
 /// Runs push-relabel's first phase on the residual graph `topo` / `rcap`
 /// with signed terminal residuals `tr` (> 0 from the source, < 0 to the
-/// sink), in place. Returns the flow sent into the sink; on return `tr`
-/// holds each node's remaining sink residual (<= 0) and `excess` (written to
-/// `excess_out`) what each node could not pass on.
+/// sink), in place. Returns the flow sent into the sink and each node's
+/// excess (what it could not pass on); on return `tr` holds each node's
+/// remaining sink residual (<= 0).
 ///
 /// # Errors
 /// [`Error::Overflow`] if an excess or the flow does not fit `C::Flow`.
@@ -115,8 +116,7 @@ pub(crate) fn max_preflow<C: Capacity, T: Topology>(
     topo: &T,
     tr: &mut [C],
     rcap: &mut [C],
-    excess_out: &mut Vec<C::Flow>,
-) -> Result<C::Flow> {
+) -> Result<(C::Flow, Vec<C::Flow>)> {
     let n = tr.len();
     let nl = n as u32;
     let mut st = State::new(n, C::ZERO_FLOW);
@@ -162,8 +162,7 @@ pub(crate) fn max_preflow<C: Capacity, T: Topology>(
             global_relabel(topo, tr, rcap, &mut st);
         }
     }
-    *excess_out = st.excess;
-    Ok(flow)
+    Ok((flow, st.excess))
 }
 
 /// Pushes `v`'s excess to the sink and down admissible arcs (to neighbours
@@ -245,8 +244,8 @@ fn discharge<C: Capacity, T: Topology>(
             st.label[vu] = n;
             return Some(work);
         }
-        // (Valid labels make `lowest >= dv`; the bound keeps labels rising.)
-        let new = (lowest + 1).max(dv + 1).min(n);
+        debug_assert!(lowest >= dv, "labels must stay valid");
+        let new = (lowest + 1).min(n);
         st.label[vu] = new;
         if new >= n {
             return Some(work);
