@@ -285,7 +285,14 @@ fn maxflow_solves_and_writes_the_cut() {
     )
     .unwrap();
     let cut = tmp("tiny.cut");
-    for solver in ["bk", "grid", "pr"] {
+    // Nodes 2 and 3 form a 2x1 grid: the grid solver takes it, and the
+    // default (`auto`) chooses it.
+    for (solver, ran) in [
+        ("auto", "grid"),
+        ("bk", "bk"),
+        ("grid", "grid"),
+        ("pr", "pr"),
+    ] {
         let o = grasp(&[
             "maxflow",
             f.to_str().unwrap(),
@@ -294,13 +301,10 @@ fn maxflow_solves_and_writes_the_cut() {
             "--cut",
             cut.to_str().unwrap(),
         ]);
-        if solver == "grid" {
-            // Nodes 2 and 3 form a 2x1 grid: the grid solver takes it.
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        }
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v = json(&o);
         assert_eq!(v["flow"].as_i64(), Some(5));
-        assert_eq!(v["solver"].as_str(), Some(solver));
+        assert_eq!(v["solver"].as_str(), Some(ran));
         assert_eq!(
             (v["nodes"].as_u64(), v["arcs"].as_u64()),
             (Some(4), Some(5))
@@ -312,6 +316,23 @@ fn maxflow_solves_and_writes_the_cut() {
 }
 
 #[test]
+fn maxflow_by_default_solves_a_graph_that_is_no_grid_as_a_general_graph() {
+    // Arcs 1 -> 2 and 1 -> 3: offsets 1 and 2 would make a 2-wide grid,
+    // which 3 nodes do not fill.
+    let f = tmp("nogrid.max");
+    std::fs::write(
+        &f,
+        "p max 5 5\nn 4 s\nn 5 t\na 4 1 4\na 1 2 1\na 1 3 2\na 2 5 5\na 3 5 5\n",
+    )
+    .unwrap();
+    let f = f.to_str().unwrap();
+    let v = json(&grasp(&["maxflow", f]));
+    assert_eq!(v["solver"].as_str(), Some("bk"));
+    assert_eq!(v["flow"].as_i64(), Some(3));
+    assert_error(&grasp(&["maxflow", f, "--solver", "grid"]), 2, "not a grid");
+}
+
+#[test]
 fn maxflow_then_resolves_and_reports_medians_of_its_rounds() {
     let (f1, f2) = (tmp("then1.max"), tmp("then2.max"));
     let head = "p max 4 5\nn 1 s\nn 4 t\n";
@@ -320,7 +341,7 @@ fn maxflow_then_resolves_and_reports_medians_of_its_rounds() {
     // The source's arc to node 2 drops from 3 to 1: the flow from 5 to 3.
     std::fs::write(&f2, format!("{head}a 1 2 1\n{rest}")).unwrap();
     let (f1, f2) = (f1.to_str().unwrap(), f2.to_str().unwrap());
-    for solver in ["bk", "grid", "pr"] {
+    for solver in ["auto", "bk", "grid", "pr"] {
         let o = grasp(&[
             "maxflow", f1, "--solver", solver, "--then", f2, "--reps", "3",
         ]);

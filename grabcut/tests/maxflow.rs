@@ -637,6 +637,65 @@ fn dimacs_grid_detection() {
 }
 
 #[test]
+fn dimacs_grid_detection_with_the_terminals_among_the_nodes() {
+    // A 10x4 8-connected grid whose terminals have ids 8 and 25: an arc
+    // across either has a file-id offset 1 or 2 more than its grid offset.
+    let (w, h, s, t) = (10u32, 4u32, 8u32, 25u32);
+    let id = |i: u32| 1 + i + u32::from(i + 1 >= s) + u32::from(i + 2 >= t);
+    let mut arcs = Vec::new();
+    let cap = |a: u32, b: u32| 1 + (a * 7 + b * 13) % 9;
+    for y in 0..h {
+        for x in 0..w {
+            let i = x + w * y;
+            let mut join = |j: u32| {
+                arcs.push(format!("a {} {} {}", id(i), id(j), cap(i, j)));
+                arcs.push(format!("a {} {} {}", id(j), id(i), cap(j, i)));
+            };
+            if x + 1 < w {
+                join(i + 1);
+            }
+            if y + 1 < h {
+                join(i + w);
+                if x + 1 < w {
+                    join(i + w + 1);
+                }
+                if x > 0 {
+                    join(i + w - 1);
+                }
+            }
+            if i % 3 == 0 {
+                arcs.push(format!("a {s} {} {}", id(i), cap(i, 1)));
+            }
+            if i % 5 == 1 {
+                arcs.push(format!("a {} {t} {}", id(i), cap(i, 2)));
+            }
+        }
+    }
+    let text = format!(
+        "p max {} {}\nn {s} s\nn {t} t\n{}\n",
+        w * h + 2,
+        arcs.len(),
+        arcs.join("\n")
+    );
+    let p = dimacs::read(text.as_bytes()).unwrap();
+    let mut grid = dimacs::to_grid::<i32>(&p).unwrap();
+    assert_eq!(grid.graph.dimensions(), (w, h, 1));
+    assert_eq!(grid.graph.connectivity(), GridConnectivity::Eight);
+    let mut general = dimacs::to_graph::<i32>(&p).unwrap();
+    let flow = grid.graph.maxflow().unwrap();
+    assert!(flow > 0);
+    assert_eq!(flow, general.graph.maxflow().unwrap());
+    assert_eq!(grid.cut_bytes::<i32>(&p), general.cut_bytes::<i32>(&p));
+    // A graph whose arcs have 13 offsets is refused before it is reduced.
+    let many: String = (2..15).map(|v| format!("a 1 {v} 1\n")).collect();
+    let p = dimacs::read(format!("p max 16 13\nn 15 s\nn 16 t\n{many}").as_bytes()).unwrap();
+    match dimacs::to_grid::<i32>(&p) {
+        Err(Error::NotAGrid { reason }) => assert!(reason.contains("more than 12"), "{reason}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
 fn sizes_past_32_bit_indices_and_non_grids_are_refused_up_front() {
     // Refused before allocating: these would need tens of GB.
     let mut g: Graph<i32> = Graph::new();

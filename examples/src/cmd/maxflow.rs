@@ -16,12 +16,14 @@ use crate::cli_error::CliError;
 pub(crate) struct Args {
     /// DIMACS max-flow file (`p max N M`, `n ID s`, `n ID t`, `a U V CAP`).
     file: PathBuf,
-    /// `bk`: the general-graph solver; `grid`: the implicit-grid solver (the
-    /// non-terminal nodes must form a row-major 4-/8-connected 2-D or 6-connected
-    /// 3-D grid); `pr`: push-relabel on the general graph (faster than BK where
-    /// flow travels far through narrow passages, as in GENRMF or random sparse
-    /// graphs; with `--then`, the second solve is BK's, reusing its flow).
-    #[arg(long, value_enum, default_value_t = Solver::Bk)]
+    /// `auto`: `grid` if the graph is one, else `bk`; `bk`: the general-graph
+    /// solver; `grid`: the implicit-grid solver (the non-terminal nodes must
+    /// form a row-major 4-/8-connected 2-D or 6-connected 3-D grid); `pr`:
+    /// push-relabel on the general graph (faster than BK where flow travels
+    /// far through narrow passages, as in GENRMF or random sparse graphs; with
+    /// `--then`, the second solve is BK's, reusing its flow). The JSON's
+    /// `solver` names the one that ran.
+    #[arg(long, value_enum, default_value_t = Solver::Auto)]
     solver: Solver,
     /// Write the cut here: one ASCII `0` (source side) or `1` (sink side) per node
     /// (with `--then`, the cut of the second problem).
@@ -43,6 +45,8 @@ pub(crate) struct Args {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Solver {
+    /// The implicit grid if the graph is one, else the general graph.
+    Auto,
     /// General graph (CSR arcs).
     Bk,
     /// Implicit grid.
@@ -96,8 +100,17 @@ where
     C: Capacity<Flow = i64> + TryFromI64,
 {
     let t1 = Instant::now();
-    match solver {
-        Solver::Bk | Solver::Pr => {
+    let grid = match solver {
+        Solver::Grid => Some(to_grid::<C>(problem).map_err(classify)?),
+        Solver::Auto => match to_grid::<C>(problem) {
+            Ok(built) => Some(built),
+            Err(Error::NotAGrid { .. }) => None,
+            Err(e) => return Err(classify(e)),
+        },
+        Solver::Bk | Solver::Pr => None,
+    };
+    match grid {
+        None => {
             let built = dimacs::to_graph::<C>(problem).map_err(classify)?;
             let heap = built.graph.heap_bytes();
             let (name, solve) = if solver == Solver::Pr {
@@ -112,8 +125,7 @@ where
             };
             finish(problem, built, heap, t1, read_s, name, args, ops)
         }
-        Solver::Grid => {
-            let built = to_grid::<C>(problem).map_err(classify)?;
+        Some(built) => {
             let heap = built.graph.heap_bytes();
             let ops = Ops {
                 build: to_grid::<C>,

@@ -472,15 +472,35 @@ pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>
 /// Builds a [`GridGraph`] from a problem whose non-terminal nodes, in id order,
 /// form a row-major 2-D grid (4- or 8-connected) or 3-D grid (6-connected): the
 /// extents are found from the arcs' index offsets (1 and W; 1, W-1, W, W+1; or 1,
-/// W, W*H) and every arc is checked to join grid neighbours.
+/// W, W*H) and every arc is checked to join grid neighbours. A graph that is
+/// clearly no grid (more than 12 distinct id offsets among its arcs between
+/// nodes) is refused after one pass over the arcs, before the graph is
+/// allocated, so trying this first costs little.
 ///
 /// # Errors
 /// [`Error::NotAGrid`] if the arcs do not form such a grid; the others as
 /// [`to_graph`].
 pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<C>>> {
+    let not_grid = |reason: String| Error::NotAGrid { reason };
+    // Reducing the problem costs a pass over it and the whole graph's memory;
+    // most graphs that are no grid show it in their first arcs. A grid's arcs
+    // between nodes have at most 4 index offsets, and in the file's ids each
+    // can be 1 or 2 more (a terminal's id between the ends): so at most 12.
+    let (s, t) = (p.source as u32, p.sink as u32);
+    let mut raw: Vec<u32> = Vec::new();
+    for &(u, v, _) in &p.arcs {
+        let o = u.abs_diff(v);
+        if o != 0 && u != s && u != t && v != s && v != t && !raw.contains(&o) {
+            raw.push(o);
+            if raw.len() > 12 {
+                return Err(not_grid(format!(
+                    "its arcs between nodes have more than 12 distinct id offsets ({raw:?}); a grid's have at most 4"
+                )));
+            }
+        }
+    }
     let r = reduce(p)?;
     let n = r.inner.len() as u64;
-    let not_grid = |reason: String| Error::NotAGrid { reason };
     let mut offsets: Vec<u64> = Vec::new();
     for &(u, v, _, _) in &r.edges {
         let o = u64::from(v - u);
