@@ -285,14 +285,10 @@ fn maxflow_solves_and_writes_the_cut() {
     )
     .unwrap();
     let cut = tmp("tiny.cut");
-    // Nodes 2 and 3 form a 2x1 grid: the grid solver takes it, and the
-    // default (`auto`) chooses it.
-    for (solver, ran) in [
-        ("auto", "grid"),
-        ("bk", "bk"),
-        ("grid", "grid"),
-        ("pr", "pr"),
-    ] {
+    // Nodes 2 and 3 form a 2x1 grid: the grid solver takes it, but the
+    // default (`auto`) chooses the general graph, the grid being mostly
+    // padding.
+    for (solver, ran) in [("auto", "bk"), ("bk", "bk"), ("grid", "grid"), ("pr", "pr")] {
         let o = grasp(&[
             "maxflow",
             f.to_str().unwrap(),
@@ -316,7 +312,7 @@ fn maxflow_solves_and_writes_the_cut() {
 }
 
 #[test]
-fn maxflow_by_default_solves_a_graph_that_is_no_grid_as_a_general_graph() {
+fn maxflow_by_default_takes_the_grid_solver_for_grids_only() {
     // Arcs 1 -> 2 and 1 -> 3: offsets 1 and 2 would make a 2-wide grid,
     // which 3 nodes do not fill.
     let f = tmp("nogrid.max");
@@ -330,6 +326,42 @@ fn maxflow_by_default_solves_a_graph_that_is_no_grid_as_a_general_graph() {
     assert_eq!(v["solver"].as_str(), Some("bk"));
     assert_eq!(v["flow"].as_i64(), Some(3));
     assert_error(&grasp(&["maxflow", f, "--solver", "grid"]), 2, "not a grid");
+    // A 12 x 12 4-connected grid (nodes 1..144, s = 145, t = 146), the
+    // source linked to the first column and the sink to the last: the
+    // default takes the grid solver, with the general graph's flow.
+    let mut arcs = Vec::new();
+    for i in 0..144u32 {
+        let (x, y) = (i % 12, i / 12);
+        if x + 1 < 12 {
+            arcs.push(format!("a {} {} 2\na {} {} 2", i + 1, i + 2, i + 2, i + 1));
+        }
+        if y + 1 < 12 {
+            arcs.push(format!(
+                "a {} {} 1\na {} {} 1",
+                i + 1,
+                i + 13,
+                i + 13,
+                i + 1
+            ));
+        }
+        if x == 0 {
+            arcs.push(format!("a 145 {} 9", i + 1));
+        }
+        if x == 11 {
+            arcs.push(format!("a {} 146 9", i + 1));
+        }
+    }
+    let text = arcs.join("\n");
+    let m = text.lines().count();
+    let g = tmp("grid12.max");
+    std::fs::write(&g, format!("p max 146 {m}\nn 145 s\nn 146 t\n{text}\n")).unwrap();
+    let g = g.to_str().unwrap();
+    let auto = json(&grasp(&["maxflow", g]));
+    assert_eq!(auto["solver"].as_str(), Some("grid"));
+    let bk = json(&grasp(&["maxflow", g, "--solver", "bk"]));
+    assert_eq!(auto["flow"], bk["flow"]);
+    // Each of the 12 rows carries 2 units, its n-links' capacity, across.
+    assert_eq!(auto["flow"].as_i64(), Some(24));
 }
 
 #[test]

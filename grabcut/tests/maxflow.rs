@@ -696,6 +696,71 @@ fn dimacs_grid_detection_with_the_terminals_among_the_nodes() {
 }
 
 #[test]
+fn to_best_takes_the_grid_solver_for_grids_only() {
+    // A w x h 4-connected grid of n-links, node ids from 1, s and t last.
+    let grid = |w: u32, h: u32, extra: &str| {
+        let n = w * h;
+        let (s, t) = (n + 1, n + 2);
+        let mut arcs: Vec<String> = Vec::new();
+        for i in 0..n {
+            let (x, y) = (i % w, i / w);
+            if x + 1 < w {
+                arcs.push(format!("a {} {} {}", i + 1, i + 2, 1 + i % 4));
+            }
+            if y + 1 < h {
+                arcs.push(format!("a {} {} {}", i + 1, i + 1 + w, 1 + i % 3));
+            }
+            arcs.push(format!("a {s} {} {}", i + 1, i % 5));
+            arcs.push(format!("a {} {t} {}", i + 1, (i + 2) % 5));
+        }
+        if !extra.is_empty() {
+            arcs.push(extra.to_string());
+        }
+        let text = format!(
+            "p max {} {}\nn {s} s\nn {t} t\n{}\n",
+            n + 2,
+            arcs.len(),
+            arcs.join("\n")
+        );
+        dimacs::read(text.as_bytes()).unwrap()
+    };
+    let general_flow =
+        |p: &dimacs::Problem| dimacs::to_graph::<i32>(p).unwrap().graph.maxflow().unwrap();
+    // 20 x 12: a grid, stored in 24 x 16 with its padding.
+    let p = grid(20, 12, "");
+    match dimacs::to_best::<i32>(&p).unwrap() {
+        dimacs::Backend::Grid(b) => {
+            let mut b = *b;
+            assert_eq!(b.graph.dimensions(), (20, 12, 1));
+            assert_eq!(b.graph.maxflow().unwrap(), general_flow(&p));
+        }
+        other => panic!("{other:?}"),
+    }
+    // 200 x 1 and 1 x 200 are grids, but the padding would store 8x the
+    // nodes; a 20 x 12 grid with one arc more, from a row's end to the next
+    // row's start (offset 1, but not neighbours), is none. All three get the
+    // general graph, with the same flow.
+    let thin = [grid(200, 1, ""), grid(1, 200, "")];
+    for p in &thin {
+        assert!(dimacs::to_grid::<i32>(p).is_ok());
+    }
+    let wrapped = grid(20, 12, "a 20 21 5");
+    assert!(matches!(
+        dimacs::to_grid::<i32>(&wrapped),
+        Err(Error::NotAGrid { .. })
+    ));
+    for p in thin.iter().chain([&wrapped]) {
+        match dimacs::to_best::<i32>(p).unwrap() {
+            dimacs::Backend::General(b) => {
+                let mut b = *b;
+                assert_eq!(b.graph.maxflow().unwrap(), general_flow(p))
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
 fn sizes_past_32_bit_indices_and_non_grids_are_refused_up_front() {
     // Refused before allocating: these would need tens of GB.
     let mut g: Graph<i32> = Graph::new();

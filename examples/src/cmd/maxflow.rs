@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use grabcut::Error;
-use grabcut::maxflow::dimacs::{self, Built, Problem, TryFromI64};
+use grabcut::maxflow::dimacs::{self, Backend, Built, Problem, TryFromI64};
 use grabcut::maxflow::{Capacity, Graph, GridGraph, MaxFlow};
 use serde_json::json;
 
@@ -16,7 +16,8 @@ use crate::cli_error::CliError;
 pub(crate) struct Args {
     /// DIMACS max-flow file (`p max N M`, `n ID s`, `n ID t`, `a U V CAP`).
     file: PathBuf,
-    /// `auto`: `grid` if the graph is one, else `bk`; `bk`: the general-graph
+    /// `auto`: `grid` if the graph is one (and not so thin that the grid's
+    /// padding would more than double it), else `bk`; `bk`: the general-graph
     /// solver; `grid`: the implicit-grid solver (the non-terminal nodes must
     /// form a row-major 4-/8-connected 2-D or 6-connected 3-D grid); `pr`:
     /// push-relabel on the general graph (faster than BK where flow travels
@@ -100,18 +101,16 @@ where
     C: Capacity<Flow = i64> + TryFromI64,
 {
     let t1 = Instant::now();
-    let grid = match solver {
-        Solver::Grid => Some(to_grid::<C>(problem).map_err(classify)?),
-        Solver::Auto => match to_grid::<C>(problem) {
-            Ok(built) => Some(built),
-            Err(Error::NotAGrid { .. }) => None,
-            Err(e) => return Err(classify(e)),
-        },
-        Solver::Bk | Solver::Pr => None,
+    let backend = match solver {
+        Solver::Auto => dimacs::to_best::<C>(problem).map_err(classify)?,
+        Solver::Grid => Backend::Grid(Box::new(dimacs::to_grid::<C>(problem).map_err(classify)?)),
+        Solver::Bk | Solver::Pr => {
+            Backend::General(Box::new(dimacs::to_graph::<C>(problem).map_err(classify)?))
+        }
     };
-    match grid {
-        None => {
-            let built = dimacs::to_graph::<C>(problem).map_err(classify)?;
+    match backend {
+        Backend::General(built) => {
+            let built = *built;
             let heap = built.graph.heap_bytes();
             let (name, solve) = if solver == Solver::Pr {
                 ("pr", Graph::maxflow_push_relabel as Solve<Graph<C>>)
@@ -125,7 +124,9 @@ where
             };
             finish(problem, built, heap, t1, read_s, name, args, ops)
         }
-        Some(built) => {
+        Backend::Grid(built) => {
+            let mut built = *built;
+            built.graph.set_adaptive_split(true);
             let heap = built.graph.heap_bytes();
             let ops = Ops {
                 build: to_grid::<C>,

@@ -12,6 +12,7 @@
 use std::io::{BufRead, Write};
 
 use super::capacity::Capacity;
+use super::grid::padded_extents;
 use super::{Graph, GridConnectivity, GridGraph, MaxFlow, NodeId, Segment};
 use crate::error::{Error, Result};
 
@@ -271,6 +272,17 @@ struct Reduced {
     constant: i64,
 }
 
+impl Reduced {
+    /// The graph built from this reduction, with the node map and constant.
+    fn with<G>(self, graph: G) -> Built<G> {
+        Built {
+            graph,
+            node_of: self.node_of,
+            constant: self.constant,
+        }
+    }
+}
+
 /// Checks what [`read`] guarantees of a problem, for one built by hand (its
 /// fields are public): ids in range, distinct terminals, non-negative
 /// capacities, counts within 32-bit indices.
@@ -451,6 +463,12 @@ impl TryFromI64 for f64 {
 /// or arcs than 32-bit indices hold.
 pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>> {
     let r = reduce(p)?;
+    let graph = graph_of(&r)?;
+    Ok(r.with(graph))
+}
+
+/// The general graph of a reduced problem.
+fn graph_of<C: Capacity + TryFromI64>(r: &Reduced) -> Result<Graph<C>> {
     let mut g = Graph::with_capacity(r.inner.len(), r.edges.len());
     g.try_add_nodes(r.inner.len())?;
     for (i, &(cs, ct)) in r.tlinks.iter().enumerate() {
@@ -462,11 +480,7 @@ pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>
         g.add_edge(NodeId(u), NodeId(v), to_cap(c)?, to_cap(rc)?)?;
     }
     g.prepare();
-    Ok(Built {
-        graph: g,
-        node_of: r.node_of,
-        constant: r.constant,
-    })
+    Ok(g)
 }
 
 /// Builds a [`GridGraph`] from a problem whose non-terminal nodes, in id order,
@@ -481,11 +495,55 @@ pub fn to_graph<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<Graph<C>>
 /// [`Error::NotAGrid`] if the arcs do not form such a grid; the others as
 /// [`to_graph`].
 pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<C>>> {
-    let not_grid = |reason: String| Error::NotAGrid { reason };
-    // Reducing the problem costs a pass over it and the whole graph's memory;
-    // most graphs that are no grid show it in their first arcs. A grid's arcs
-    // between nodes have at most 4 index offsets, and in the file's ids each
-    // can be 1 or 2 more (a terminal's id between the ends): so at most 12.
+    refuse_clear_non_grids(p)?;
+    let r = reduce(p)?;
+    let grid = grid_of(&r, grid_shape(&r)?)?;
+    Ok(r.with(grid))
+}
+
+/// A problem built for the solver that suits it ([`to_best`]); boxed, as
+/// both graphs keep some kilobytes inline (a grid's neighbour tables).
+#[derive(Debug, Clone)]
+pub enum Backend<C: Capacity> {
+    /// The grid solver's graph.
+    Grid(Box<Built<GridGraph<C>>>),
+    /// The general graph.
+    General(Box<Built<Graph<C>>>),
+}
+
+/// Builds a problem as a [`GridGraph`] if it is a grid ([`to_grid`]) that
+/// the grid's padded layout stores in at most twice its nodes, else as a
+/// general [`Graph`]: on a grid the grid solver is several times faster and
+/// smaller, but a grid a few nodes wide (a path, a strip) is mostly padding
+/// (1 x 10^6 nodes: 7x the general graph's memory, 5x its time, measured).
+/// The problem is reduced once either way.
+///
+/// # Errors
+/// As [`to_graph`].
+pub fn to_best<C: Capacity + TryFromI64>(p: &Problem) -> Result<Backend<C>> {
+    let clear_non_grid = refuse_clear_non_grids(p).is_err();
+    let r = reduce(p)?;
+    if !clear_non_grid
+        && let Ok(shape) = grid_shape(&r)
+        && shape.compact()
+    {
+        match grid_of(&r, shape) {
+            Err(Error::NotAGrid { .. }) => {}
+            grid => {
+                let grid = grid?;
+                return Ok(Backend::Grid(Box::new(r.with(grid))));
+            }
+        }
+    }
+    let graph = graph_of(&r)?;
+    Ok(Backend::General(Box::new(r.with(graph))))
+}
+
+/// Reducing a problem costs a pass over it and the whole graph's memory;
+/// most graphs that are no grid show it in their first arcs. A grid's arcs
+/// between nodes have at most 4 index offsets, and in the file's ids each
+/// can be 1 or 2 more (a terminal's id between the ends): so at most 12.
+fn refuse_clear_non_grids(p: &Problem) -> Result<()> {
     let (s, t) = (p.source as u32, p.sink as u32);
     let mut raw: Vec<u32> = Vec::new();
     for &(u, v, _) in &p.arcs {
@@ -493,13 +551,37 @@ pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<
         if o != 0 && u != s && u != t && v != s && v != t && !raw.contains(&o) {
             raw.push(o);
             if raw.len() > 12 {
-                return Err(not_grid(format!(
-                    "its arcs between nodes have more than 12 distinct id offsets ({raw:?}); a grid's have at most 4"
-                )));
+                return Err(Error::NotAGrid {
+                    reason: format!(
+                        "its arcs between nodes have more than 12 distinct id offsets ({raw:?}); a grid's have at most 4"
+                    ),
+                });
             }
         }
     }
-    let r = reduce(p)?;
+    Ok(())
+}
+
+/// A grid's connectivity and extents, as found from its arcs.
+#[derive(Debug, Clone, Copy)]
+struct GridShape {
+    conn: GridConnectivity,
+    w: u32,
+    h: u32,
+    d: u32,
+}
+
+/// The grid a reduced problem's arcs describe, from their index offsets.
+impl GridShape {
+    /// Whether the grid's padded layout stores at most twice its nodes.
+    fn compact(self) -> bool {
+        let (pw, ph, pd) = padded_extents(self.w, self.h, self.d, self.conn);
+        pw * ph * pd <= 2 * u64::from(self.w) * u64::from(self.h) * u64::from(self.d)
+    }
+}
+
+fn grid_shape(r: &Reduced) -> Result<GridShape> {
+    let not_grid = |reason: String| Error::NotAGrid { reason };
     let n = r.inner.len() as u64;
     let mut offsets: Vec<u64> = Vec::new();
     for &(u, v, _, _) in &r.edges {
@@ -532,15 +614,22 @@ pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<
         )));
     }
     let too_big = |_| not_grid(format!("grid {w}x{h}x{d} too large"));
-    let (w32, h32, d32) = (
-        u32::try_from(w).map_err(too_big)?,
-        u32::try_from(h).map_err(too_big)?,
-        u32::try_from(d).map_err(too_big)?,
-    );
+    Ok(GridShape {
+        conn,
+        w: u32::try_from(w).map_err(too_big)?,
+        h: u32::try_from(h).map_err(too_big)?,
+        d: u32::try_from(d).map_err(too_big)?,
+    })
+}
+
+/// The grid graph of a reduced problem of that shape; [`Error::NotAGrid`]
+/// if an arc joins no grid neighbours.
+fn grid_of<C: Capacity + TryFromI64>(r: &Reduced, shape: GridShape) -> Result<GridGraph<C>> {
+    let GridShape { conn, w, h, d } = shape;
     let mut g = if conn == GridConnectivity::Six {
-        GridGraph::new_3d(w32, h32, d32)?
+        GridGraph::new_3d(w, h, d)?
     } else {
-        GridGraph::new_2d(w32, h32, conn)?
+        GridGraph::new_2d(w, h, conn)?
     };
     for (i, &(cs, ct)) in r.tlinks.iter().enumerate() {
         if cs != 0 || ct != 0 {
@@ -549,35 +638,17 @@ pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<
     }
     let dirs = conn.directions();
     for &(u, v, c, rc) in &r.edges {
-        let (ux, uy, uz) = (
-            u64::from(u) % w,
-            (u64::from(u) / w) % h,
-            u64::from(u) / (w * h),
-        );
-        let (vx, vy, vz) = (
-            u64::from(v) % w,
-            (u64::from(v) / w) % h,
-            u64::from(v) / (w * h),
-        );
-        let step = (
-            vx as i64 - ux as i64,
-            vy as i64 - uy as i64,
-            vz as i64 - uz as i64,
-        );
-        let dir = dirs.iter().position(|&s| s == step).ok_or_else(|| {
-            not_grid(format!(
-                "arc between nodes {} and {} joins no grid neighbours",
-                r.inner[u as usize] + 1,
-                r.inner[v as usize] + 1
-            ))
-        })?;
+        let dir =
+            grid_direction(dirs, w.into(), h.into(), u, v).ok_or_else(|| Error::NotAGrid {
+                reason: format!(
+                    "arc between nodes {} and {} joins no grid neighbours",
+                    r.inner[u as usize] + 1,
+                    r.inner[v as usize] + 1
+                ),
+            })?;
         g.set_neighbor_capacities(NodeId(u), dir, to_cap(c)?, to_cap(rc)?)?;
     }
-    Ok(Built {
-        graph: g,
-        node_of: r.node_of,
-        constant: r.constant,
-    })
+    Ok(g)
 }
 
 /// What [`update_graph`] and [`update_grid`] changed.

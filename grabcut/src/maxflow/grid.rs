@@ -95,6 +95,26 @@ impl GridConnectivity {
 /// the tile side, so a band of whole rows of tiles is a range of nodes (and a
 /// very narrow grid is mostly padding: one pixel wide, 8 nodes a row against
 /// 3 in row-major order).
+/// The extents a grid is stored with: a border of one node all round, and
+/// in 2-D whole tiles (so a grid a few nodes wide or high is mostly border).
+pub(crate) fn padded_extents(
+    width: u32,
+    height: u32,
+    depth: u32,
+    connectivity: GridConnectivity,
+) -> (u64, u64, u64) {
+    if connectivity == GridConnectivity::Six {
+        (
+            u64::from(width) + 2,
+            u64::from(height) + 2,
+            u64::from(depth) + 2,
+        )
+    } else {
+        let tile = |e: u32| (u64::from(e) + 2).next_multiple_of(u64::from(TILE));
+        (tile(width), tile(height), 1)
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Layout {
     /// Padded extents.
@@ -406,11 +426,7 @@ impl<C: Capacity> GridGraph<C> {
             });
         }
         let three_d = connectivity == GridConnectivity::Six;
-        // A border of one node all round, and in 2-D whole tiles.
-        let tile = if three_d { 1 } else { u64::from(TILE) };
-        let pw = (u64::from(width) + 2).next_multiple_of(tile);
-        let ph = (u64::from(height) + 2).next_multiple_of(tile);
-        let pd = if three_d { u64::from(depth) + 2 } else { 1 };
+        let (pw, ph, pd) = padded_extents(width, height, depth, connectivity);
         let k = connectivity.directions().len() as u64;
         let nodes = pw * ph * pd;
         if nodes * k > MAX_INDEX {
