@@ -502,7 +502,7 @@ pub fn to_grid<C: Capacity + TryFromI64>(p: &Problem) -> Result<Built<GridGraph<
 }
 
 /// A problem built for the solver that suits it ([`to_best`]); boxed, as
-/// both graphs keep some kilobytes inline (a grid's neighbour tables).
+/// both graphs are large values (a grid keeps its neighbour tables inline).
 #[derive(Debug, Clone)]
 pub enum Backend<C: Capacity> {
     /// The grid solver's graph.
@@ -571,7 +571,6 @@ struct GridShape {
     d: u32,
 }
 
-/// The grid a reduced problem's arcs describe, from their index offsets.
 impl GridShape {
     /// Whether the grid's padded layout stores at most twice its nodes.
     fn compact(self) -> bool {
@@ -580,6 +579,7 @@ impl GridShape {
     }
 }
 
+/// The grid a reduced problem's arcs describe, from their index offsets.
 fn grid_shape(r: &Reduced) -> Result<GridShape> {
     let not_grid = |reason: String| Error::NotAGrid { reason };
     let n = r.inner.len() as u64;

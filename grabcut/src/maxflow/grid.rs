@@ -79,22 +79,6 @@ impl GridConnectivity {
     }
 }
 
-/// Where the nodes of the padded grid are stored: 2-D grids in 8 x 8 tiles,
-/// the tiles row after row (Jamriška, Sýkora & Hornung's blocked layout), 3-D
-/// grids row-major. With rows stored one after the other, a node's neighbours
-/// above and below are a row away (16 bytes a node with i32: 16 kB on a 1 MP photo),
-/// in other lines and other pages; in a tile, a walk up a tree that wanders
-/// a few pixels stays within one kilobyte of nodes and one (4-connected) or
-/// two (8-connected) of residuals.
-///
-/// Node `(px, py, pz)` of the padded grid (interior node `(x, y, z)` is at
-/// `(x + 1, y + 1, z + dz)`) is at
-/// `pz pw ph + (py >> b) (pw << b) + (py & m) << b + (px >> b) << 2b + (px & m)`
-/// with the tile side `1 << b` and `m` one less: `b = 3` in 2-D, and with
-/// `b = 0` (3-D) that is row-major order. The padded extents are multiples of
-/// the tile side, so a band of whole rows of tiles is a range of nodes (and a
-/// very narrow grid is mostly padding: one pixel wide, 8 nodes a row against
-/// 3 in row-major order).
 /// The extents a grid is stored with: a border of one node all round, and
 /// in 2-D whole tiles (so a grid a few nodes wide or high is mostly border).
 pub(crate) fn padded_extents(
@@ -115,6 +99,22 @@ pub(crate) fn padded_extents(
     }
 }
 
+/// Where the nodes of the padded grid are stored: 2-D grids in 8 x 8 tiles,
+/// the tiles row after row (Jamriška, Sýkora & Hornung's blocked layout), 3-D
+/// grids row-major. With rows stored one after the other, a node's neighbours
+/// above and below are a row away (16 bytes a node with i32: 16 kB on a 1 MP photo),
+/// in other lines and other pages; in a tile, a walk up a tree that wanders
+/// a few pixels stays within one kilobyte of nodes and one (4-connected) or
+/// two (8-connected) of residuals.
+///
+/// Node `(px, py, pz)` of the padded grid (interior node `(x, y, z)` is at
+/// `(x + 1, y + 1, z + dz)`) is at
+/// `pz pw ph + (py >> b) (pw << b) + (py & m) << b + (px >> b) << 2b + (px & m)`
+/// with the tile side `1 << b` and `m` one less: `b = 3` in 2-D, and with
+/// `b = 0` (3-D) that is row-major order. The padded extents are multiples of
+/// the tile side, so a band of whole rows of tiles is a range of nodes (and a
+/// very narrow grid is mostly padding: one pixel wide, 8 nodes a row against
+/// 3 in row-major order).
 #[derive(Debug, Clone, Copy)]
 struct Layout {
     /// Padded extents.
