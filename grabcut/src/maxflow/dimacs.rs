@@ -543,12 +543,18 @@ pub fn to_best<C: Capacity + TryFromI64>(p: &Problem) -> Result<Backend<C>> {
 /// most graphs that are no grid show it in their first arcs. A grid's arcs
 /// between nodes have at most 4 index offsets, and in the file's ids each
 /// can be 1 or 2 more (a terminal's id between the ends): so at most 12.
+/// Only the first [`CLEAR_NON_GRID_ARCS`] arcs between nodes are looked at
+/// (this is a shortcut; the grid check proper is [`grid_shape`]'s).
 fn refuse_clear_non_grids(p: &Problem) -> Result<()> {
     let (s, t) = (p.source as u32, p.sink as u32);
+    let between = p
+        .arcs
+        .iter()
+        .filter(|&&(u, v, _)| u != v && u != s && u != t && v != s && v != t);
     let mut raw: Vec<u32> = Vec::new();
-    for &(u, v, _) in &p.arcs {
+    for &(u, v, _) in between.take(CLEAR_NON_GRID_ARCS) {
         let o = u.abs_diff(v);
-        if o != 0 && u != s && u != t && v != s && v != t && !raw.contains(&o) {
+        if !raw.contains(&o) {
             raw.push(o);
             if raw.len() > 12 {
                 return Err(Error::NotAGrid {
@@ -561,6 +567,11 @@ fn refuse_clear_non_grids(p: &Problem) -> Result<()> {
     }
     Ok(())
 }
+
+/// The arcs between nodes [`refuse_clear_non_grids`] looks at. Looking at
+/// all of them, the 13.5 M-arc coffee 1500 graph took 0.594-0.615 s to build
+/// (`grasp maxflow`, three runs), against 0.567-0.585 s with this limit.
+const CLEAR_NON_GRID_ARCS: usize = 1 << 16;
 
 /// A grid's connectivity and extents, as found from its arcs.
 #[derive(Debug, Clone, Copy)]
