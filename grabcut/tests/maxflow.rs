@@ -696,6 +696,59 @@ fn dimacs_grid_detection_with_the_terminals_among_the_nodes() {
 }
 
 #[test]
+fn dimacs_3d_grid_equals_the_general_graph() {
+    // A 5 x 4 x 3 6-connected grid, capacities differing each way, so the
+    // build must give every arc its own direction and node (its coordinates
+    // are counted along the sorted edges, across rows and slices).
+    let (w, h, d) = (5u32, 4u32, 3u32);
+    let n = w * h * d;
+    let (s, t) = (n + 1, n + 2);
+    let cap = |a: u32, b: u32| 1 + (a * 31 + b * 17) % 11;
+    let mut arcs = Vec::new();
+    for i in 0..n {
+        let (x, y, z) = (i % w, (i / w) % h, i / (w * h));
+        for (ok, j) in [
+            (x + 1 < w, i + 1),
+            (y + 1 < h, i + w),
+            (z + 1 < d, i + w * h),
+        ] {
+            if ok {
+                arcs.push(format!("a {} {} {}", i + 1, j + 1, cap(i, j)));
+                arcs.push(format!("a {} {} {}", j + 1, i + 1, cap(j, i)));
+            }
+        }
+        if z == 0 {
+            arcs.push(format!("a {s} {} {}", i + 1, 3 + i % 7));
+        }
+        if z == d - 1 || i % 9 == 4 {
+            arcs.push(format!("a {} {t} {}", i + 1, 2 + i % 5));
+        }
+    }
+    let text = format!(
+        "p max {} {}\nn {s} s\nn {t} t\n{}\n",
+        n + 2,
+        arcs.len(),
+        arcs.join("\n")
+    );
+    let p = dimacs::read(text.as_bytes()).unwrap();
+    let mut grid = dimacs::to_grid::<i32>(&p).unwrap();
+    assert_eq!(grid.graph.dimensions(), (w, h, d));
+    let mut general = dimacs::to_graph::<i32>(&p).unwrap();
+    let flow = grid.graph.maxflow().unwrap();
+    assert!(flow > 0);
+    assert_eq!(flow, general.graph.maxflow().unwrap());
+    assert_eq!(grid.cut_bytes::<i32>(&p), general.cut_bytes::<i32>(&p));
+    for i in 0..n {
+        let node = NodeId::new(i);
+        assert_eq!(
+            grid.graph.segment(node),
+            general.graph.segment(node),
+            "node {i}"
+        );
+    }
+}
+
+#[test]
 fn to_best_takes_the_grid_solver_for_grids_only() {
     // A w x h 4-connected grid of n-links, node ids from 1, s and t last.
     let grid = |w: u32, h: u32, extra: &str| {

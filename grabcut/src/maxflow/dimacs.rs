@@ -647,17 +647,45 @@ fn grid_of<C: Capacity + TryFromI64>(r: &Reduced, shape: GridShape) -> Result<Gr
             g.set_terminal_capacities(NodeId(i as u32), to_cap(cs)?, to_cap(ct)?)?;
         }
     }
-    let dirs = conn.directions();
+    // Each edge joins `u` to `u + offset` (`u < v`): the direction is the
+    // one with that offset. The edges come sorted by `u`, so its coordinates
+    // are counted up, not divided out.
+    let (wi, hi) = (i64::from(w), i64::from(h));
+    let dirs: Vec<(u64, usize)> = (conn.directions().iter().enumerate())
+        .filter_map(|(k, &(dx, dy, dz))| {
+            let o = dx + dy * wi + dz * wi * hi;
+            (o > 0).then_some((o as u64, k))
+        })
+        .collect();
+    let (mut at, mut node) = ((0, 0, 0), 0u32);
     for &(u, v, c, rc) in &r.edges {
-        let dir =
-            grid_direction(dirs, w.into(), h.into(), u, v).ok_or_else(|| Error::NotAGrid {
-                reason: format!(
-                    "arc between nodes {} and {} joins no grid neighbours",
-                    r.inner[u as usize] + 1,
-                    r.inner[v as usize] + 1
-                ),
-            })?;
-        g.set_neighbor_capacities(NodeId(u), dir, to_cap(c)?, to_cap(rc)?)?;
+        debug_assert!(u >= node, "edges sorted by their lower end");
+        while node < u {
+            node += 1;
+            at.0 += 1;
+            if at.0 == w {
+                at = (0, at.1 + 1, at.2);
+                if at.1 == h {
+                    at = (0, 0, at.2 + 1);
+                }
+            }
+        }
+        let no_neighbours = || Error::NotAGrid {
+            reason: format!(
+                "arc between nodes {} and {} joins no grid neighbours",
+                r.inner[u as usize] + 1,
+                r.inner[v as usize] + 1
+            ),
+        };
+        let offset = u64::from(v - u);
+        let &(_, dir) = dirs
+            .iter()
+            .find(|&&(o, _)| o == offset)
+            .ok_or_else(no_neighbours)?;
+        match g.set_neighbor_capacities_at(NodeId(u), at, dir, to_cap(c)?, to_cap(rc)?) {
+            Err(Error::OutsideGrid { .. }) => return Err(no_neighbours()),
+            other => other?,
+        }
     }
     Ok(g)
 }

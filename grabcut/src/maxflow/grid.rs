@@ -544,7 +544,22 @@ impl<C: Capacity> GridGraph<C> {
         cap: C,
         rev_cap: C,
     ) -> Result<()> {
-        let a = self.arc_of(node, dir)?;
+        let at = self.coords(node)?;
+        self.set_neighbor_capacities_at(node, at, dir, cap, rev_cap)
+    }
+
+    /// [`GridGraph::set_neighbor_capacities`] for the node at `at`, whose
+    /// coordinates the caller knows (the DIMACS build walks the nodes in
+    /// order, sparing the divisions).
+    pub(crate) fn set_neighbor_capacities_at(
+        &mut self,
+        node: NodeId,
+        at: (u32, u32, u32),
+        dir: usize,
+        cap: C,
+        rev_cap: C,
+    ) -> Result<()> {
+        let a = self.arc_at(node, at, dir)?;
         check_edge_pair(cap, rev_cap, "a grid edge")?;
         let s = with_topo!(self, t => t.sister(a));
         self.set_arc_pair((a, s), cap, rev_cap)
@@ -780,8 +795,13 @@ impl<C: Capacity> GridGraph<C> {
 
     /// The arc from `node` in direction `dir`, checked.
     fn arc_of(&self, node: NodeId, dir: usize) -> Result<u32> {
+        let at = self.coords(node)?;
+        self.arc_at(node, at, dir)
+    }
+
+    /// [`GridGraph::arc_of`] for the node at `(x, y, z)`.
+    fn arc_at(&self, node: NodeId, (x, y, z): (u32, u32, u32), dir: usize) -> Result<u32> {
         let dirs = self.connectivity.directions();
-        let (x, y, z) = self.coords(node)?;
         let &(dx, dy, dz) = dirs.get(dir).ok_or(Error::NoSuchDirection {
             direction: dir,
             neighbours: dirs.len(),
