@@ -516,6 +516,30 @@ fn dimacs_round_trip_and_build() {
 }
 
 #[test]
+fn dimacs_arc_lines_in_any_spelling_read_alike() {
+    // The same arcs written plainly and in forms only the general reader
+    // takes (a sign, a tab, CRLF, leading zeros, 19 digits, leading blanks).
+    let head = "p max 4 5\nn 1 s\nn 4 t\n";
+    let plain = format!("{head}a 1 2 3\na 1 3 2\na 2 3 1\na 2 4 2\na 3 4 3\n");
+    let mixed = format!(
+        "{head}a +1 2 3\na\t1\t3\t2\r\na 02 3 0000000000000000001\n  a 2 4 2\na 3 4 3   \n"
+    );
+    let (a, b) = (
+        dimacs::read(plain.as_bytes()).unwrap(),
+        dimacs::read(mixed.as_bytes()).unwrap(),
+    );
+    assert_eq!(a, b);
+    assert_eq!(a.arcs.len(), 5);
+    // A line that is not UTF-8 is named, plain arc lines before it or not.
+    let mut bad = plain.into_bytes();
+    bad.extend_from_slice(b"a 1 2 \xff\n");
+    match dimacs::read(&bad[..]) {
+        Err(Error::Dimacs { line: 9, message }) => assert!(message.contains("UTF-8"), "{message}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
 fn dimacs_errors_name_the_line() {
     let cases = [
         ("p max 3 1\nn 1 s\nn 3 t\na 1 4 5\n", 4, "out of range"),
@@ -535,6 +559,16 @@ fn dimacs_errors_name_the_line() {
             "no source",
         ),
         ("p max 100000000 0\nn 1 s\nn 2 t\n", 1, "above the limit"),
+        // Arc lines the plain-form shortcut passes on to the general reader.
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 2 5 6\n", 4, "extra fields"),
+        ("p max 3 1\nn 1 s\nn 3 t\na 1 2\n", 4, "missing capacity"),
+        ("p max 3 1\nn 1 s\nn 3 t\na 0 2 5\n", 4, "out of range"),
+        ("p max 3 1\nn 1 s\nn 3 t\nab 1 2 5\n", 4, "unknown line"),
+        (
+            "p max 3 1\nn 1 s\nn 3 t\na 1 2 \u{e9}\n",
+            4,
+            "not an integer",
+        ),
     ];
     for (text, line, needle) in cases {
         match dimacs::read(text.as_bytes()) {

@@ -50,6 +50,36 @@ fn parse_id(tok: Option<&str>, line: usize, nodes: usize, what: &str) -> Result<
     Ok((id - 1) as u32)
 }
 
+/// An arc line in its plain form, `a U V CAP` with ASCII digits (at most 18
+/// each) separated by spaces or tabs, read from its bytes: `(U, V, CAP)` as
+/// written (ids 1-based), or `None` for any other line, which the general
+/// reader then reads or reports. Nearly every line of a large file is one:
+/// on the 13.5 M-arc coffee 1500 file, reading took 1.59-1.62 s by the
+/// general reader alone and 0.72-0.74 s with this (three runs each).
+fn plain_arc_line(line: &[u8]) -> Option<(u64, u64, i64)> {
+    let rest = line.strip_prefix(b"a")?;
+    let mut i = 0;
+    let mut fields = [0u64; 3];
+    for field in &mut fields {
+        let gap = i;
+        while rest.get(i).is_some_and(|&b| b == b' ' || b == b'\t') {
+            i += 1;
+        }
+        let digits = i;
+        while let Some(&b) = rest.get(i).filter(|b| b.is_ascii_digit()) {
+            *field = *field * 10 + u64::from(b - b'0');
+            i += 1;
+        }
+        if gap == digits || digits == i || i - digits > 18 {
+            return None;
+        }
+    }
+    let tail_blank = rest[i..]
+        .iter()
+        .all(|b| matches!(b, b' ' | b'\t' | b'\r' | b'\n'));
+    tail_blank.then_some((fields[0], fields[1], fields[2] as i64))
+}
+
 /// Reads a DIMACS max-flow problem.
 ///
 /// # Errors
@@ -87,18 +117,29 @@ pub fn read_limited<R: BufRead>(mut reader: R, max_nodes: u64) -> Result<Problem
     let mut have_p = false;
     let (mut source, mut sink) = (None, None);
     let mut arcs = Vec::new();
-    let mut buf = String::new();
+    let mut buf = Vec::new();
     let mut line_no = 0usize;
     loop {
         buf.clear();
         let n = reader
-            .read_line(&mut buf)
+            .read_until(b'\n', &mut buf)
             .map_err(|e| err(line_no + 1, format!("cannot read: {e}")))?;
         if n == 0 {
             break;
         }
         line_no += 1;
-        let line = buf.trim();
+        let ids = 1..=nodes as u64;
+        if have_p
+            && let Some((u, v, cap)) = plain_arc_line(&buf)
+            && ids.contains(&u)
+            && ids.contains(&v)
+        {
+            arcs.push(((u - 1) as u32, (v - 1) as u32, cap));
+            continue;
+        }
+        let line = std::str::from_utf8(&buf)
+            .map_err(|_| err(line_no, "cannot read: stream did not contain valid UTF-8"))?
+            .trim();
         let mut toks = line.split_ascii_whitespace();
         let Some(kind) = toks.next() else { continue };
         match kind {
