@@ -670,6 +670,32 @@ fn dimacs_grid_detection() {
     assert!(dimacs::to_grid::<i32>(&p).is_err());
 }
 
+/// A DIMACS problem of `nodes` nodes, terminals included, from its arc lines.
+fn dimacs_problem(nodes: u32, s: u32, t: u32, arcs: &[String]) -> dimacs::Problem {
+    let text = format!(
+        "p max {nodes} {}\nn {s} s\nn {t} t\n{}\n",
+        arcs.len(),
+        arcs.join("\n")
+    );
+    dimacs::read(text.as_bytes()).unwrap()
+}
+
+/// `p` built as a grid of extents `dims` and as a general graph: a positive
+/// flow, the same in both, and the same cut. Returns both, solved.
+fn assert_grid_matches_general(
+    p: &dimacs::Problem,
+    dims: (u32, u32, u32),
+) -> (GridGraph<i32>, Graph<i32>) {
+    let mut grid = dimacs::to_grid::<i32>(p).unwrap();
+    assert_eq!(grid.graph.dimensions(), dims);
+    let mut general = dimacs::to_graph::<i32>(p).unwrap();
+    let flow = grid.graph.maxflow().unwrap();
+    assert!(flow > 0);
+    assert_eq!(flow, general.graph.maxflow().unwrap());
+    assert_eq!(grid.cut_bytes::<i32>(p), general.cut_bytes::<i32>(p));
+    (grid.graph, general.graph)
+}
+
 #[test]
 fn dimacs_grid_detection_with_the_terminals_among_the_nodes() {
     // A 10x4 8-connected grid whose terminals have ids 8 and 25: an arc
@@ -705,21 +731,9 @@ fn dimacs_grid_detection_with_the_terminals_among_the_nodes() {
             }
         }
     }
-    let text = format!(
-        "p max {} {}\nn {s} s\nn {t} t\n{}\n",
-        w * h + 2,
-        arcs.len(),
-        arcs.join("\n")
-    );
-    let p = dimacs::read(text.as_bytes()).unwrap();
-    let mut grid = dimacs::to_grid::<i32>(&p).unwrap();
-    assert_eq!(grid.graph.dimensions(), (w, h, 1));
-    assert_eq!(grid.graph.connectivity(), GridConnectivity::Eight);
-    let mut general = dimacs::to_graph::<i32>(&p).unwrap();
-    let flow = grid.graph.maxflow().unwrap();
-    assert!(flow > 0);
-    assert_eq!(flow, general.graph.maxflow().unwrap());
-    assert_eq!(grid.cut_bytes::<i32>(&p), general.cut_bytes::<i32>(&p));
+    let p = dimacs_problem(w * h + 2, s, t, &arcs);
+    let (grid, _) = assert_grid_matches_general(&p, (w, h, 1));
+    assert_eq!(grid.connectivity(), GridConnectivity::Eight);
     // A graph whose arcs have 13 offsets is refused before it is reduced.
     let many: String = (2..15).map(|v| format!("a 1 {v} 1\n")).collect();
     let p = dimacs::read(format!("p max 16 13\nn 15 s\nn 16 t\n{many}").as_bytes()).unwrap();
@@ -758,27 +772,11 @@ fn dimacs_3d_grid_equals_the_general_graph() {
             arcs.push(format!("a {} {t} {}", i + 1, 2 + i % 5));
         }
     }
-    let text = format!(
-        "p max {} {}\nn {s} s\nn {t} t\n{}\n",
-        n + 2,
-        arcs.len(),
-        arcs.join("\n")
-    );
-    let p = dimacs::read(text.as_bytes()).unwrap();
-    let mut grid = dimacs::to_grid::<i32>(&p).unwrap();
-    assert_eq!(grid.graph.dimensions(), (w, h, d));
-    let mut general = dimacs::to_graph::<i32>(&p).unwrap();
-    let flow = grid.graph.maxflow().unwrap();
-    assert!(flow > 0);
-    assert_eq!(flow, general.graph.maxflow().unwrap());
-    assert_eq!(grid.cut_bytes::<i32>(&p), general.cut_bytes::<i32>(&p));
+    let p = dimacs_problem(n + 2, s, t, &arcs);
+    let (grid, general) = assert_grid_matches_general(&p, (w, h, d));
     for i in 0..n {
         let node = NodeId::new(i);
-        assert_eq!(
-            grid.graph.segment(node),
-            general.graph.segment(node),
-            "node {i}"
-        );
+        assert_eq!(grid.segment(node), general.segment(node), "node {i}");
     }
 }
 
@@ -803,13 +801,7 @@ fn to_best_takes_the_grid_solver_for_grids_only() {
         if !extra.is_empty() {
             arcs.push(extra.to_string());
         }
-        let text = format!(
-            "p max {} {}\nn {s} s\nn {t} t\n{}\n",
-            n + 2,
-            arcs.len(),
-            arcs.join("\n")
-        );
-        dimacs::read(text.as_bytes()).unwrap()
+        dimacs_problem(n + 2, s, t, &arcs)
     };
     let general_flow =
         |p: &dimacs::Problem| dimacs::to_graph::<i32>(p).unwrap().graph.maxflow().unwrap();
