@@ -46,7 +46,8 @@ pub(crate) struct Args {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Solver {
-    /// The implicit grid if the graph is one, else the general graph.
+    /// The implicit grid if the graph is one (and not mostly padding), else
+    /// the general graph.
     Auto,
     /// General graph (CSR arcs).
     Bk,

@@ -528,9 +528,9 @@ fn graph_of<C: Capacity + TryFromI64>(r: &Reduced) -> Result<Graph<C>> {
 /// form a row-major 2-D grid (4- or 8-connected) or 3-D grid (6-connected): the
 /// extents are found from the arcs' index offsets (1 and W; 1, W-1, W, W+1; or 1,
 /// W, W*H) and every arc is checked to join grid neighbours. A graph that is
-/// clearly no grid (more than 12 distinct id offsets among its arcs between
-/// nodes) is refused after one pass over the arcs, before the graph is
-/// allocated, so trying this first costs little.
+/// clearly no grid (more than 12 distinct id offsets among its first 65 536
+/// arcs between nodes) is refused before it is reduced or allocated, so
+/// trying this first costs little.
 ///
 /// # Errors
 /// [`Error::NotAGrid`] if the arcs do not form such a grid; the others as
@@ -557,7 +557,8 @@ pub enum Backend<C: Capacity> {
 /// general [`Graph`]: on a grid the grid solver is several times faster and
 /// smaller, but a grid a few nodes wide (a path, a strip) is mostly padding
 /// (1 x 10^6 nodes: 7x the general graph's memory, 5x its time, measured).
-/// The problem is reduced once either way.
+/// A grid too large for 32-bit arc indices (its padding counts) is tried as
+/// a general graph too. The problem is reduced once either way.
 ///
 /// # Errors
 /// As [`to_graph`].
@@ -569,7 +570,7 @@ pub fn to_best<C: Capacity + TryFromI64>(p: &Problem) -> Result<Backend<C>> {
         && shape.compact()
     {
         match grid_of(&r, shape) {
-            Err(Error::NotAGrid { .. }) => {}
+            Err(Error::NotAGrid { .. } | Error::TooLarge { .. }) => {}
             grid => {
                 let grid = grid?;
                 return Ok(Backend::Grid(Box::new(r.with(grid))));
