@@ -40,9 +40,16 @@ pub(crate) fn parse_box(s: &str) -> Result<BoxArg, String> {
     }
     let mut v = [0u32; 4];
     for (slot, p) in v.iter_mut().zip(&parts) {
-        *slot = p
-            .parse()
-            .map_err(|_| format!("{p:?} in box {s:?} is not a non-negative integer"))?;
+        *slot = p.parse().map_err(|_| {
+            if p.starts_with('-') {
+                format!(
+                    "{p:?} in box {s:?} is negative: X,Y,W,H are pixel counts from 0 \
+                     (a box reaching past the edge is clipped, so start it at 0)"
+                )
+            } else {
+                format!("{p:?} in box {s:?} is not a non-negative integer")
+            }
+        })?;
     }
     Ok(BoxArg(grasp::grabcut::Rect::new(v[0], v[1], v[2], v[3])))
 }

@@ -201,6 +201,12 @@ fn segment_bad_input_exits_2() {
         2,
         "not a non-negative integer",
     );
+    // A negative corner reaches the box parser (not taken for a flag).
+    assert_error(
+        &grasp(&["segment", "--image", p, "--box", "-5,2,3,4", "--out", o]),
+        2,
+        "\"-5\" in box \"-5,2,3,4\" is negative",
+    );
     assert_error(
         &grasp(&["segment", "--image", p, "--box", "5,5,0,9", "--out", o]),
         2,

@@ -24,7 +24,13 @@ pub(crate) struct Args {
     #[arg(long, required_unless_present = "batch")]
     camera: Option<PathBuf>,
     /// The operator's box X,Y,W,H in pixels.
-    #[arg(long = "box", value_parser = parse_box, required_unless_present = "batch")]
+    // A value starting with `-` goes to the box parser (see `segment`).
+    #[arg(
+        long = "box",
+        value_parser = parse_box,
+        required_unless_present = "batch",
+        allow_hyphen_values = true
+    )]
     rect: Option<BoxArg>,
     /// Write the paper's Fig. 11 panels for this frame.
     #[arg(long)]

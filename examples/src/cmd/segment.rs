@@ -16,7 +16,14 @@ pub(crate) struct Args {
     #[arg(long)]
     image: PathBuf,
     /// The operator's box: X,Y,W,H in pixels (top-left corner, width, height).
-    #[arg(long = "box", value_name = "X,Y,W,H", value_parser = io::parse_box)]
+    // A value starting with `-` goes to the box parser, which says why a
+    // negative corner is refused, instead of being taken for a flag.
+    #[arg(
+        long = "box",
+        value_name = "X,Y,W,H",
+        value_parser = io::parse_box,
+        allow_hyphen_values = true
+    )]
     rect: io::BoxArg,
     /// Iterations at most (each: cut, assignment, refit; fewer if the energy stops
     /// falling).
