@@ -27,6 +27,7 @@ pub(crate) struct Args {
     // A value starting with `-` goes to the box parser (see `segment`).
     #[arg(
         long = "box",
+        value_name = "X,Y,W,H",
         value_parser = parse_box,
         required_unless_present = "batch",
         allow_hyphen_values = true
