@@ -127,8 +127,8 @@ pub(crate) struct Node<C> {
     /// Time stamp of `dist`: the clock ticks once per augmentation and wraps
     /// every 65 534 ticks, when every stamp is reset (`Core::tick`).
     ts: u16,
-    /// Distance to the terminal (a heuristic: correctness never depends on it),
-    /// saturating at 255.
+    /// Distance to the terminal, saturating at 255: a heuristic, but a root's
+    /// (1) must stay the least, or growth re-parents roots (`Core::tick`).
     dist: u8,
     /// Signed terminal residual: > 0 from the source, < 0 to the sink.
     pub(crate) tr: C,
@@ -561,10 +561,17 @@ where
             // because along every tree arc, child to parent, the stamp grows,
             // or stays and the distance does not grow. Zeroing the stamps alone
             // would break this (old distances under equal stamps): a cycle, and
-            // an endless walk. Zeroing the distances too keeps it.
+            // an endless walk. Setting every distance alike keeps it. They
+            // are set to 1, a root's distance, not 0: no tree node may be
+            // nearer than a root, or growth re-parents the root (its distance
+            // 1 > 0) and its terminal residual is lost to the trees. That
+            // happened where regions reset by different clocks meet, as in a
+            // solve in parts (`GridGraph`), where a band whose clock wrapped
+            // borders one whose roots still carry fresh stamps (0, 1): the
+            // flow came out short of the maximum.
             self.nodes.iter_mut().for_each(|n| {
                 n.ts = 0;
-                n.dist = 0;
+                n.dist = 1;
             });
             self.time = 0;
         }
