@@ -16,11 +16,12 @@
 //! solved in parallel and then joined (`solve_in_parts`). The split depends on
 //! the grid's size only, so the result (the residual capacities too) does not
 //! depend on the number of threads. Optionally a band still running when the
-//! other is done is stopped and split in two again
-//! ([`GridGraph::set_adaptive_split`]): the flow and the cut are still the
-//! same with any timing or number of threads (the cut's sink side is the set
-//! of nodes that can reach the sink in the final residual graph, the same for
-//! every maximum flow), but which maximum flow is found is not.
+//! other is done is stopped, and the grid is split in two again at the middle
+//! of that band's unsolved layers ([`GridGraph::set_adaptive_split`]): the
+//! flow and the cut are still the same with any timing or number of threads
+//! (the cut's sink side is the set of nodes that can reach the sink in the
+//! final residual graph, the same for every maximum flow), but which maximum
+//! flow is found is not.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
@@ -818,8 +819,8 @@ impl<C: Capacity> GridGraph<C> {
     }
 
     /// Lets a large grid's solve stop a band that is still running when the
-    /// other is done (after a grace of 1/16 of that one's time), and split it
-    /// again, so that both cores keep working
+    /// other is done (after a grace of 1/16 of that one's time), and split the
+    /// grid again across that band's layers, so that both cores keep working
     /// when the hard part of the grid lies on one side (off by default).
     ///
     /// The flow and the cut do not change: the cut's sink side is the set of
@@ -980,11 +981,23 @@ impl<C: Capacity> GridGraph<C> {
     /// times its own time (a photo's hard part is seldom
     /// split evenly: astronaut_1024's halves took 2.1 and 0.3 s). The stopped
     /// band's flow and trees are as valid as a finished band's, with some
-    /// nodes still to grow; its layers are split in two and solved in
-    /// parallel from that state (a reused solve, with those nodes active),
-    /// and so on for up to [`ROUNDS`] rounds. The join then starts from the nodes beside every cut and those
-    /// still to grow. With one thread the bands run one after the other, and
-    /// no band is stopped.
+    /// nodes still to grow; its layers are halved, and the grid is solved
+    /// again from that state (a reused solve, with those nodes active) as two
+    /// bands, the whole grid either side of the new cut, and so on for up to
+    /// [`ROUNDS`] rounds. So every earlier cut lies inside a band, which
+    /// heals it (from the nodes beside it, made active) in parallel with the
+    /// other band's work; only the last cut is left to the serial join.
+    /// (Splitting the stopped band alone, as before, left every cut to the
+    /// join. Measured against that, the binaries alternating, medians of 5
+    /// in three runs, the 2-core VM: the `gen_graphs.py` GrabCut graphs of
+    /// astronaut at 1 MP solved in 0.81-0.83 s against 0.84-0.91 s, at
+    /// 0.25 MP in 0.075-0.076 s against 0.094-0.095 s, retina in 0.41-0.43 s
+    /// against 0.44-0.46 s; the iteration-2 re-solves of `dyn_grabcut.py`'s
+    /// astronaut graphs (two runs) in 0.077-0.078 s against 0.081 s (1 MP)
+    /// and 0.019 s against 0.024-0.025 s (0.25 MP); the uniform grids, which
+    /// seldom stop a band, alike.) The join then starts from the nodes beside
+    /// every cut and those still to grow. With one thread the bands run one
+    /// after the other, and no band is stopped.
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
@@ -1005,12 +1018,24 @@ impl<C: Capacity> GridGraph<C> {
             {
                 self.rounds = round + 1;
             }
+            // The region still being solved is halved at `mid`; the bands
+            // are the whole grid either side of it, so every earlier cut lies
+            // inside one, which heals it (from the nodes beside it) while
+            // the other band works.
             let (l0, l1) = region;
             let mid = (l0 + l1) / 2;
-            cuts.push(mid);
-            // Per band, the nodes it owns, `from..to`.
             let halves = [(l0, mid), (mid, l1)];
-            let bands = halves.map(|(a, b)| (a * layer, b * layer));
+            // Per band, the nodes it owns, `from..to`.
+            let bands = [(0, mid * layer), (mid * layer, layers * layer)];
+            let healing = bands.map(|(from, to)| {
+                let inside = |c: &&usize| from < **c * layer && **c * layer < to;
+                let sides = cuts
+                    .iter()
+                    .filter(inside)
+                    .flat_map(|&c| self.cut_sides(c, layer));
+                sides.collect::<Vec<u32>>()
+            });
+            cuts.push(mid);
             // Per band, its share of the marked nodes, its nodes whose tree
             // arc leaves it (skipped now: marked for repair), and its share of
             // the nodes still to grow.
@@ -1043,9 +1068,9 @@ impl<C: Capacity> GridGraph<C> {
             #[cfg(test)]
             let band_budget = self.band_budget;
             // The bands' disjoint parts of the arrays.
-            let (n0, n1) = self.core.nodes[l0 * layer..l1 * layer].split_at_mut((mid - l0) * layer);
-            let (r0, r1) =
-                self.core.rcap[l0 * layer * k..l1 * layer * k].split_at_mut((mid - l0) * layer * k);
+            let n = layers * layer;
+            let (n0, n1) = self.core.nodes[..n].split_at_mut(mid * layer);
+            let (r0, r1) = self.core.rcap[..n * k].split_at_mut(mid * layer * k);
             let mut work = [(0, n0, r0), (1, n1, r1)];
             let finished = crate::parallel::map_each_mut(&mut work, |(j, nodes, rcap)| {
                 let j = *j;
@@ -1066,7 +1091,7 @@ impl<C: Capacity> GridGraph<C> {
                 for &i in crossing {
                     band.mark(local(i));
                 }
-                for &i in pending {
+                for &i in pending.iter().chain(&healing[j]) {
                     band.activate(local(i));
                 }
                 #[cfg(test)]
@@ -1319,7 +1344,10 @@ mod tests {
     /// a step budget on every round's second band, so whatever the timing),
     /// then joined: fresh and reused solves end with the same flow and the
     /// same cut as the whole grid solved in one piece. The budgets run from
-    /// "stops at once" to "stops near its end".
+    /// "stops at once" to "stops near its end". (The tests' clock wraps every
+    /// few hundred ticks, so here bands whose clocks wrapped at different
+    /// times meet: this is the test that caught roots re-parented under nodes
+    /// whose distances a wrap had set below a root's, see `Core::tick`.)
     #[test]
     fn bands_split_again_solve_exactly() {
         let mut rng = crate::rng::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
