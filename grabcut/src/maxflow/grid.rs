@@ -819,7 +819,7 @@ impl<C: Capacity> GridGraph<C> {
     }
 
     /// Lets a large grid's solve stop a band that is still running when the
-    /// other is done (after a grace of 1/16 of that one's time), and split the
+    /// other is done (after a grace of 1/4 of that one's time), and split the
     /// grid again across that band's layers, so that both cores keep working
     /// when the hard part of the grid lies on one side (off by default).
     ///
@@ -902,15 +902,29 @@ const PARTS: usize = 2;
 /// Rows (in 3-D, slices) a part has at least.
 const PARTS_MIN_ROWS: usize = 8;
 /// Rounds of a solve in parts: the first splits the grid in two; each later
-/// one splits again the band that was still running when the other finished.
+/// one splits it again, across the band that was still running when the
+/// other finished.
 const ROUNDS: usize = 8;
 /// How long, as a fraction of its own time, a band that is done waits for
 /// the other to finish before stopping it. On uniform grids the two bands end
-/// within a per cent of each other, and splitting the other again only adds
-/// rounds: measured (best of 30, the binaries interleaved), the 1 MP random
-/// 4-connected grid 0.115 -> 0.108 s, the 100^3 volume 0.062 -> 0.051 s;
-/// the GrabCut set's segmentations unchanged (median 1.015x, sum 1.001x).
-const GRACE: f64 = 0.0625;
+/// within a per cent of each other (give or take the VM's noise), and
+/// splitting the other again only adds rounds, each a pass over the grid's
+/// second band (its tree links renumbered, and back). Measured on the
+/// project's 2-core VM, one solve a run, the binaries alternating, on
+/// `gen_graphs.py`'s graphs: at 1/16, in 3-4 of 10 runs the 1 MP random
+/// 4-connected grid took 0.117-0.121 s, a band stopped by noise, the others
+/// 0.087-0.100 s (splitting the stopped band alone, as before: 0.086-0.100 s
+/// in all 10); at 1/4, 0.089-0.098 s in all 10 (the 100^3 volume
+/// 0.042-0.046 s; before, 0.042-0.056 s). The photos' hard parts are far
+/// more uneven (astronaut 1 MP: halves of 2.1 and 0.3 s), and their solves
+/// kept most of the gain: astronaut 1 MP 0.79-0.81 s in 5 runs (1/16:
+/// 0.79-0.87 s; before: 0.88-0.90 s), 0.25 MP 0.079-0.091 s in 10 (1/16:
+/// 0.076-0.082 s; before: 0.088-0.100 s), coffee 1.5 MP 0.356-0.382 s in 5
+/// (before: 0.362-0.401 s). The cost: a solve whose bands end within a
+/// quarter of each other is not split again, as the iteration-2 graph of
+/// `dyn_grabcut.py`'s astronaut 1 MP, solved from scratch in 0.246-0.255 s
+/// against 0.220-0.224 s at 1/16 (medians of 7, two runs each).
+const GRACE: f64 = 0.25;
 /// A band's state in a round.
 const WAITING: u8 = 0;
 const RUNNING: u8 = 1;
@@ -988,8 +1002,9 @@ impl<C: Capacity> GridGraph<C> {
     /// heals it (from the nodes beside it, made active) in parallel with the
     /// other band's work; only the last cut is left to the serial join.
     /// (Splitting the stopped band alone, as before, left every cut to the
-    /// join. Measured against that, the binaries alternating, medians of 5
-    /// in three runs, the 2-core VM: the `gen_graphs.py` GrabCut graphs of
+    /// join. Measured against that with a [`GRACE`] of 1/16, the binaries
+    /// alternating, medians of 5 in three runs, the 2-core VM: the
+    /// `gen_graphs.py` GrabCut graphs of
     /// astronaut at 1 MP solved in 0.81-0.83 s against 0.84-0.91 s, at
     /// 0.25 MP in 0.075-0.076 s against 0.094-0.095 s, retina in 0.41-0.43 s
     /// against 0.44-0.46 s; the iteration-2 re-solves of `dyn_grabcut.py`'s
