@@ -1004,13 +1004,13 @@ impl<C: Capacity> GridGraph<C> {
     /// (Splitting the stopped band alone, as before, left every cut to the
     /// join. Measured against that with a [`GRACE`] of 1/16, the binaries
     /// alternating, medians of 5 in three runs, the 2-core VM: the
-    /// `gen_graphs.py` GrabCut graphs of
-    /// astronaut at 1 MP solved in 0.81-0.83 s against 0.84-0.91 s, at
-    /// 0.25 MP in 0.075-0.076 s against 0.094-0.095 s, retina in 0.41-0.43 s
-    /// against 0.44-0.46 s; the iteration-2 re-solves of `dyn_grabcut.py`'s
-    /// astronaut graphs (two runs) in 0.077-0.078 s against 0.081 s (1 MP)
-    /// and 0.019 s against 0.024-0.025 s (0.25 MP); the uniform grids, which
-    /// seldom stop a band, alike.) The join then starts from the nodes beside
+    /// `gen_graphs.py` GrabCut graphs of astronaut at 1 MP solved in
+    /// 0.81-0.83 s against 0.84-0.91 s, at 0.25 MP in 0.075-0.076 s against
+    /// 0.094-0.095 s, retina in 0.41-0.43 s against 0.44-0.46 s; the
+    /// iteration-2 re-solves of `dyn_grabcut.py`'s astronaut graphs (two
+    /// runs) in 0.077-0.078 s against 0.081 s (1 MP) and 0.019 s against
+    /// 0.024-0.025 s (0.25 MP). The uniform grids' cost, and the grace that
+    /// answers it: [`GRACE`].) The join then starts from the nodes beside
     /// every cut and those still to grow. With one thread the bands run one
     /// after the other, and no band is stopped.
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
