@@ -1083,9 +1083,9 @@ impl<C: Capacity> GridGraph<C> {
             #[cfg(test)]
             let band_budget = self.band_budget;
             // The bands' disjoint parts of the arrays.
-            let n = layers * layer;
-            let (n0, n1) = self.core.nodes[..n].split_at_mut(mid * layer);
-            let (r0, r1) = self.core.rcap[..n * k].split_at_mut(mid * layer * k);
+            let all = layers * layer;
+            let (n0, n1) = self.core.nodes[..all].split_at_mut(mid * layer);
+            let (r0, r1) = self.core.rcap[..all * k].split_at_mut(mid * layer * k);
             let mut work = [(0, n0, r0), (1, n1, r1)];
             let finished = crate::parallel::map_each_mut(&mut work, |(j, nodes, rcap)| {
                 let j = *j;
