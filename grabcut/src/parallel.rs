@@ -99,6 +99,18 @@ where
     }
 }
 
+/// How many threads the loops here run on: rayon's pool, or 1 without rayon.
+pub(crate) fn threads() -> usize {
+    #[cfg(feature = "rayon")]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(not(feature = "rayon"))]
+    {
+        1
+    }
+}
+
 /// `f(item)` for each item, mutably, results in item order.
 pub(crate) fn map_each_mut<T, R, F>(items: &mut [T], f: F) -> Vec<R>
 where

@@ -832,6 +832,17 @@ impl<C: Capacity> GridGraph<C> {
     /// 2.1 and 0.3 s: 1.86-1.98 s a solve (four runs) against 2.19-2.32 s
     /// without it (three runs), each the best of 3 or 5.
     ///
+    /// With it on, a solve that has one thread (rayon's pool, or none without
+    /// the `rayon` feature) does not split the grid at all: bands solved one
+    /// after the other only add the healing of their cuts. Measured with
+    /// `RAYON_NUM_THREADS=1`, `grasp maxflow` on the `gen_graphs.py` graphs,
+    /// two runs each, against the bands in turn: astronaut at 1 MP 1.54-1.79 s
+    /// against 1.98-2.10 s, the 1 MP 4-connected grid 0.21-0.26 s against
+    /// 0.27-0.28 s, the others within the noise; with `--then`, astronaut's
+    /// 1 MP iteration-2 graph (`dyn_grabcut.py`) solved fresh in 0.46-0.54 s
+    /// against 0.68-0.70 s and reused in 0.16-0.20 s against 0.26-0.28 s
+    /// (three runs), coffee's at 0.24 MP within the noise.
+    ///
     /// ```
     /// use grabcut::maxflow::{GridConnectivity, GridGraph, MaxFlow};
     /// let mut g = GridGraph::<i32>::new_2d(256, 256, GridConnectivity::Four)?;
@@ -946,6 +957,22 @@ impl<C: Capacity> GridGraph<C> {
             .then_some((layer, layers))
     }
 
+    /// Whether to solve in parts: a grid worth it ([`GridGraph::split_layers`]),
+    /// unless the split is adaptive and there is one thread to run the
+    /// bands. Then the whole grid is solved at once, which is faster: bands
+    /// solved one after the other leave their cuts to be healed after,
+    /// work a whole solve never does. (Without the adaptive split the parts
+    /// are kept, whatever the threads, so that the residual capacities are
+    /// the same with any number of them.)
+    fn in_parts(&self) -> bool {
+        // Tests that budget the bands are testing the parts, threads or not.
+        #[cfg(test)]
+        if self.band_budget.is_some() {
+            return self.split_layers().is_some();
+        }
+        self.split_layers().is_some() && !(self.adaptive && crate::parallel::threads() == 1)
+    }
+
     /// The layers a part has at least: [`PARTS_MIN_ROWS`] rows (or slices).
     fn min_layers(&self) -> usize {
         let rows = if self.connectivity == GridConnectivity::Six {
@@ -1012,7 +1039,8 @@ impl<C: Capacity> GridGraph<C> {
     /// 0.024-0.025 s (0.25 MP). The uniform grids' cost, and the grace that
     /// answers it: [`GRACE`].) The join then starts from the nodes beside
     /// every cut and those still to grow. With one thread the bands run one
-    /// after the other, and no band is stopped.
+    /// after the other, and no band is stopped (with the adaptive split on,
+    /// the grid is then solved whole instead: [`GridGraph::in_parts`]).
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
@@ -1206,7 +1234,7 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
     }
 
     fn maxflow(&mut self) -> Result<C::Flow> {
-        if self.split_layers().is_some() {
+        if self.in_parts() {
             return self.solve_in_parts(self.core.solves > 0);
         }
         let core = &mut self.core;
@@ -1214,7 +1242,7 @@ impl<C: Capacity> MaxFlow<C> for GridGraph<C> {
     }
 
     fn maxflow_fresh(&mut self) -> Result<C::Flow> {
-        if self.split_layers().is_some() {
+        if self.in_parts() {
             return self.solve_in_parts(false);
         }
         let core = &mut self.core;
@@ -1363,6 +1391,41 @@ mod tests {
     /// few hundred ticks, so here bands whose clocks wrapped at different
     /// times meet: this is the test that caught roots re-parented under nodes
     /// whose distances a wrap had set below a root's, see `Core::tick`.)
+    /// With the adaptive split on and one thread, the grid is solved whole,
+    /// to the flow and cut of a solve in parts.
+    #[test]
+    fn one_thread_solves_whole_grid() {
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let mut g = GridGraph::<i64>::new_2d(130, 140, GridConnectivity::Eight).unwrap();
+        for i in 0..130 * 140 {
+            let node = NodeId(i);
+            let (a, b) = (rng.next_u64() % 60, rng.next_u64() % 60);
+            g.set_terminal_capacities(node, a as i64, b as i64).unwrap();
+            for dir in (0..8).step_by(2) {
+                let (c, rc) = (rng.next_u64() % 30, rng.next_u64() % 30);
+                let _ = g.set_neighbor_capacities(node, dir, c as i64, rc as i64);
+            }
+        }
+        let (mut parts, mut whole) = (g.clone(), g);
+        whole.set_adaptive_split(true);
+        #[cfg(feature = "rayon")]
+        let f = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| whole.maxflow())
+            .unwrap();
+        #[cfg(not(feature = "rayon"))]
+        let f = whole.maxflow().unwrap();
+        assert_eq!(whole.rounds, 0, "solved in parts");
+        let f_parts = parts.maxflow().unwrap();
+        assert!(parts.rounds > 0);
+        assert!(f > 0);
+        assert_eq!(f, f_parts);
+        assert_eq!(cut_capacity(&whole), f);
+        assert!(whole.segments().eq(parts.segments()));
+    }
+
     #[test]
     fn bands_split_again_solve_exactly() {
         let mut rng = crate::rng::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
