@@ -290,9 +290,9 @@ impl<C: Capacity> Core<C> {
 impl<'a, C: Capacity> Band<'a, C> {
     /// A band of a solve in parts: a core over `nodes` and their arcs'
     /// residuals `rcap`, slices of a solved (or fresh) core's arrays, with
-    /// that core's clock and solve count. Its nodes' tree links must already
-    /// be numbered from the band's first arc ([`shift_parents`]); its
-    /// flow starts at zero.
+    /// that core's clock and solve count. Its nodes' tree links are read
+    /// through the band's topology, and those whose parent is not in the band
+    /// must be [`detach`]ed first; its flow starts at zero.
     pub(crate) fn band(
         nodes: &'a mut [Node<C>],
         rcap: &'a mut [C],
@@ -1255,18 +1255,6 @@ fn walk_to_root<C: Capacity, T: Topology, const SINK: bool>(
 fn orphan_front<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
     nodes[i as usize].parent = ORPHAN;
     orphans.push_front(i);
-}
-
-/// Renumbers the tree links of `nodes` by `by` arcs (`-lo * k` into a band
-/// starting at node `lo`, `+lo * k` back). A grid node's link is an arc of its
-/// parent, so it is the band's arc only if the parent is in the band: the
-/// nodes whose parent is not must be [`detach`]ed first.
-pub(crate) fn shift_parents<C: Capacity>(nodes: &mut [Node<C>], by: i64) {
-    if by != 0 {
-        for n in nodes.iter_mut().filter(|n| n.parent < ORPHAN) {
-            n.parent = (i64::from(n.parent) + by) as u32;
-        }
-    }
 }
 
 /// Makes node `i` of `nodes` an orphan, forgetting its link (its parent is

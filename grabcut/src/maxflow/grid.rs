@@ -27,7 +27,7 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 use super::capacity::Capacity;
-use super::core::{Band, Core, MAX_INDEX, Topology, detach, shift_parents};
+use super::core::{Band, Core, MAX_INDEX, Topology, detach};
 use super::{MaxFlow, NodeId, Segment, check_edge_pair, split_residual};
 use crate::error::{Error, Result};
 
@@ -274,12 +274,13 @@ impl<S: GridSteps> Topology for GridTopology<S> {
 
 /// The topology of a band of `nodes` nodes of a grid, `layer` nodes a layer,
 /// numbered from its first node (a whole number of rows of tiles, so a node
-/// keeps its place in its tile).
-fn band_of<T: Topology + Clone>(grid: &T, nodes: u32, layer: u32) -> BandTopology<T> {
+/// keeps its place in its tile), whose first arc is the grid's arc `base`.
+fn band_of<T: Topology + Clone>(grid: &T, nodes: u32, layer: u32, base: u32) -> BandTopology<T> {
     BandTopology {
         grid: grid.clone(),
         nodes,
         layer,
+        base,
     }
 }
 
@@ -287,11 +288,17 @@ fn band_of<T: Topology + Clone>(grid: &T, nodes: u32, layer: u32) -> BandTopolog
 /// node: the grid's arcs, except that those of its first and last layers
 /// that leave it are skipped (closed both ways), so it never reads or writes
 /// past its own arrays.
+///
+/// The tree links its nodes keep are the whole grid's (`base` more than the
+/// band's own arc numbers), so that a band's trees are the grid's as they
+/// stand, with no renumbering on the way in or out. (Renumbering them, as
+/// before, took two passes over the second band's nodes a round.)
 #[derive(Debug, Clone)]
 struct BandTopology<T> {
     grid: T,
     nodes: u32,
     layer: u32,
+    base: u32,
 }
 
 impl<T: Topology> Topology for BandTopology<T> {
@@ -309,15 +316,15 @@ impl<T: Topology> Topology for BandTopology<T> {
     }
     #[inline]
     fn link(&self, up: u32, down: u32) -> u32 {
-        self.grid.link(up, down)
+        self.grid.link(up, down) + self.base
     }
     #[inline]
     fn parent_of(&self, child: u32, link: u32) -> u32 {
-        self.grid.parent_of(child, link)
+        self.grid.parent_of(child, link - self.base)
     }
     #[inline]
     fn link_arcs(&self, child: u32, link: u32) -> (u32, u32) {
-        self.grid.link_arcs(child, link)
+        self.grid.link_arcs(child, link - self.base)
     }
     #[inline]
     fn is_border(&self, i: u32) -> bool {
@@ -1120,13 +1127,11 @@ impl<C: Capacity> GridGraph<C> {
                 let (from, to) = bands[j];
                 running[j].store(RUNNING, Ordering::Relaxed);
                 let started = std::time::Instant::now();
-                let shift = (from * k) as i64;
                 let (marked, crossing, pending) = &shares[j];
                 let local = |i: u32| i - from as u32;
                 for &i in crossing {
                     detach(nodes, local(i));
                 }
-                shift_parents(nodes, -shift);
                 let mut band = Band::band(nodes, rcap, time, solves);
                 for &i in marked {
                     band.keep_mark(local(i));
@@ -1141,8 +1146,8 @@ impl<C: Capacity> GridGraph<C> {
                 {
                     band.test_budget = band_budget.filter(|_| j == 1);
                 }
-                let n = (to - from) as u32;
-                let done = with_topo_ref!(topo, t => band.solve_until(&band_of(t, n, layer as u32), reuse, Some(&stop[j])));
+                let (n, base) = ((to - from) as u32, (from * k) as u32);
+                let done = with_topo_ref!(topo, t => band.solve_until(&band_of(t, n, layer as u32, base), reuse, Some(&stop[j])));
                 // With the adaptive split, the first band to finish stops the
                 // other, if it is still running after a grace of a fraction
                 // of this band's time: its unfinished layers are split again,
@@ -1165,7 +1170,6 @@ impl<C: Capacity> GridGraph<C> {
                 };
                 let taken = (band.flow, band.time(), band.reroots);
                 drop(band);
-                shift_parents(nodes, shift);
                 let active: Vec<u32> = active.into_iter().map(|i| i + from as u32).collect();
                 done.map(|done| (done, taken, active))
             });
@@ -1328,9 +1332,21 @@ mod tests {
             }
             // A band of the second and third rows of tiles, numbered from its
             // first node: the same arcs, shifted; those leaving it are skipped.
+            // Its tree links are the whole grid's, and lead back to the band's
+            // own nodes and arcs.
             let layer = layout.pw * TILE;
+            let k = conn.directions().len() as u32;
             let band = with_topo!(g, t => {
-                let b = band_of(t, 2 * layer, layer);
+                let b = band_of(t, 2 * layer, layer, layer * k);
+                for i in 0..2 * layer {
+                    for a in b.arcs_within(i) {
+                        let (j, up) = (b.head(a), b.sister(a));
+                        let link = b.link(up, a);
+                        assert_eq!(link, t.link(up + layer * k, a + layer * k));
+                        assert_eq!(b.parent_of(j, link), i);
+                        assert_eq!(b.link_arcs(j, link), (up, a));
+                    }
+                }
                 (0..2 * layer).map(|i| b.arcs_within(i).map(|a| b.head(a)).collect::<Vec<_>>()).collect::<Vec<_>>()
             });
             for (i, heads) in band.iter().enumerate() {
