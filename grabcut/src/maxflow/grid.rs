@@ -926,8 +926,8 @@ const ROUNDS: usize = 8;
 /// How long, as a fraction of its own time, a band that is done waits for
 /// the other to finish before stopping it. On uniform grids the two bands end
 /// within a per cent of each other (give or take the VM's noise), and
-/// splitting the other again only adds rounds, each a pass over the grid's
-/// second band (its tree links renumbered, and back). Measured on the
+/// splitting the other again only adds rounds, then each a pass over the
+/// grid's second band (its tree links renumbered, and back). Measured on the
 /// project's 2-core VM, one solve a run, the binaries alternating, on
 /// `gen_graphs.py`'s graphs: at 1/16, in 3-4 of 10 runs the 1 MP random
 /// 4-connected grid took 0.117-0.121 s, a band stopped by noise, the others
@@ -942,6 +942,17 @@ const ROUNDS: usize = 8;
 /// quarter of each other is not split again, as the iteration-2 graph of
 /// `dyn_grabcut.py`'s astronaut 1 MP, solved from scratch in 0.246-0.255 s
 /// against 0.220-0.224 s at 1/16 (medians of 7, two runs each).
+///
+/// Since the bands keep the grid's tree links ([`BandTopology`]) a round no
+/// longer costs that pass. Measured again, 1/16 against 1/4, the values
+/// alternating: the random grids and the volume in the same times (8 runs
+/// each; grid4 0.083-0.095 s against 0.084-0.096 s), coffee 1.5 MP in
+/// 0.353-0.375 s against 0.341-0.376 s; astronaut's iteration-2 graphs
+/// solved from scratch about a tenth faster at 1/16 (1 MP: 0.212-0.226 s
+/// against 0.237-0.263 s), their reused solves in the same times (0.074-0.078
+/// s against 0.078-0.081 s). In GrabCut, where the first solve is the
+/// iteration-1 graph and the later ones are reused, that is a draw, and the
+/// grace stays at 1/4.
 const GRACE: f64 = 0.25;
 /// A band's state in a round.
 const WAITING: u8 = 0;
@@ -1017,8 +1028,8 @@ impl<C: Capacity> GridGraph<C> {
     /// and its nodes whose tree arc crosses a cut (now closed) are marked too,
     /// so the band repairs them. The result is an exact maximum flow; only the
     /// work is split. The bands work in place: each is a core over its own
-    /// slices of the grid's arrays (its nodes' tree arcs renumbered from its
-    /// first arc while it runs), and the arcs leaving it are skipped
+    /// slices of the grid's arrays (its tree links still the grid's, read
+    /// through its topology), and the arcs leaving it are skipped
     /// ([`BandTopology`]), so a solve in parts takes no memory beyond the
     /// grid's own and copies nothing. (Copying each band out and back, as
     /// before, cost 1.2x the peak memory of a 2100x2100 GrabCut box, and the
