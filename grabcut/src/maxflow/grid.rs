@@ -1410,14 +1410,6 @@ mod tests {
         }
     }
 
-    /// Bands stopped mid-solve and split again, round after round (forced by
-    /// a step budget on every round's second band, so whatever the timing),
-    /// then joined: fresh and reused solves end with the same flow and the
-    /// same cut as the whole grid solved in one piece. The budgets run from
-    /// "stops at once" to "stops near its end". (The tests' clock wraps every
-    /// few hundred ticks, so here bands whose clocks wrapped at different
-    /// times meet: this is the test that caught roots re-parented under nodes
-    /// whose distances a wrap had set below a root's, see `Core::tick`.)
     /// With the adaptive split on and one thread, the grid is solved whole,
     /// to the flow and cut of a solve in parts.
     #[test]
@@ -1453,6 +1445,14 @@ mod tests {
         assert!(whole.segments().eq(parts.segments()));
     }
 
+    /// Bands stopped mid-solve and split again, round after round (forced by
+    /// a step budget on every round's second band, so whatever the timing),
+    /// then joined: fresh and reused solves end with the same flow and the
+    /// same cut as the whole grid solved in one piece. The budgets run from
+    /// "stops at once" to "stops near its end". (The tests' clock wraps every
+    /// few hundred ticks, so here bands whose clocks wrapped at different
+    /// times meet: this is the test that caught roots re-parented under nodes
+    /// whose distances a wrap had set below a root's, see `Core::tick`.)
     #[test]
     fn bands_split_again_solve_exactly() {
         let mut rng = crate::rng::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
