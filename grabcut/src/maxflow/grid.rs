@@ -1064,14 +1064,14 @@ impl<C: Capacity> GridGraph<C> {
     /// band can: any path across the last cut. Counted with two threads on
     /// the 2-core VM, on `dyn_grabcut.py`'s graphs (counters and timers since
     /// removed), the reused solve of astronaut at 0.25 MP took 22-26 ms, of
-    /// which the join took 4-8 ms. The join also did 0.57-0.62 M of the solve's 1.56 M path
-    /// steps (a whole solve on one thread: 1.53 M), at 130-137 arcs an
-    /// augmentation against 38-59 in the bands. Those distances are real:
-    /// rebuilding the trees breadth-first before the join (`Core::reroot`)
-    /// cost 7-12 ms and left the paths at 132-139 arcs. In the fresh solve of
-    /// coffee's 1.5 MP iteration-2 graph, the bands of each round after the
-    /// first finished in 0-3 ms. They left the rest to the join: 114-117 ms
-    /// of 307-331, at 278-297 arcs an augmentation.
+    /// which the join took 4-8 ms. The join also did 0.57-0.62 M of the
+    /// solve's 1.56 M path steps (a whole solve on one thread: 1.53 M), at
+    /// 130-137 arcs an augmentation against 38-59 in the bands. Those
+    /// distances are real: rebuilding the trees breadth-first before the join
+    /// (`Core::reroot`) cost 7-12 ms and left the paths at 132-139 arcs. In
+    /// the fresh solve of coffee's 1.5 MP iteration-2 graph, the bands of each
+    /// round after the first finished in 0-3 ms. They left the rest to the
+    /// join: 114-117 ms of 307-331, at 278-297 arcs an augmentation.
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
