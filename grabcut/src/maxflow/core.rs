@@ -1165,6 +1165,19 @@ fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
 /// their bases again after every store (the likely reason, not read off the
 /// machine code, why this took the solver's instructions down 12-16 % on
 /// the GrabCut graphs: README). Returns the bottleneck.
+///
+/// Two ways to cut the cost of these walks were measured and dropped. The
+/// graphs were `dyn_grabcut.py`'s four, on one thread, with the binaries
+/// alternating and medians of 5 over three runs.
+/// - Stamping the part of each side's path that stays rooted with the new
+///   time and its exact distances, so that the adoptions' walks stop there.
+///   On coffee at 1.5 MP this took the adoptions' walk steps from 5.15 M to
+///   3.61 M in the reused solve, and from 13.8 M to 8.6 M in the fresh one.
+///   The times did not move (0.93-1.06x): the steps saved were on lines
+///   the augmentation had just loaded.
+/// - Walking the two sides a step of each in turn, so that their cache
+///   misses overlap. The times moved both ways, within the noise
+///   (0.85-1.14x).
 #[inline(always)]
 fn augment_path<C: Capacity, T: Topology>(
     topo: &T,
