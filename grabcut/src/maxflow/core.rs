@@ -1173,8 +1173,8 @@ fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
 ///   time and its exact distances, so that the adoptions' walks stop there.
 ///   On coffee at 1.5 MP this took the adoptions' walk steps from 5.15 M to
 ///   3.61 M in the reused solve, and from 13.8 M to 8.6 M in the fresh one.
-///   The times did not move (0.93-1.06x): the steps saved were on lines
-///   the augmentation had just loaded.
+///   The times did not move (0.93-1.06x), presumably because the steps
+///   saved were on lines the augmentation had just loaded.
 /// - Walking the two sides a step of each in turn, so that their cache
 ///   misses overlap. The times moved both ways, within the noise
 ///   (0.85-1.14x).
