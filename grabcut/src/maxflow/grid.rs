@@ -1071,7 +1071,8 @@ impl<C: Capacity> GridGraph<C> {
     /// (`Core::reroot`) cost 7-12 ms and left the paths at 132-139 arcs. In
     /// the fresh solve of coffee's 1.5 MP iteration-2 graph, the bands of each
     /// round after the first finished in 0-3 ms. They left the rest to the
-    /// join: 114-117 ms of 307-331, at 278-297 arcs an augmentation.
+    /// join: 114-117 ms of 307-331, at 278-297 arcs an augmentation (traced
+    /// again a session later: 65-156 ms of 291-397).
     fn solve_in_parts(&mut self, reuse: bool) -> Result<C::Flow> {
         let (layer, layers) = self.split_layers().expect("checked by the caller");
         let k = self.connectivity.directions().len();
