@@ -46,6 +46,12 @@ const TIME_LIMIT: u16 = if cfg!(test) { 300 } else { u16::MAX - 1 };
 /// the time with 16. The 1 MP astronaut GrabCut graph's solve: 1.91-2.45 s
 /// without (adaptive split), 1.45-1.64 s with 16 (four runs each).
 /// In this crate's tests, 1, so that their solves rebuild trees often.
+///
+/// Every solve counts from zero. Carrying the count into a reused solve, so
+/// that it rebuilds its trees once both solves' steps pass the limit (coffee
+/// 1.5 MP: iteration 1 ends 15.8 M steps past its rebuild, the reused solve
+/// takes 11.3 M of a 24.3 M limit), gained nothing: one thread, medians of
+/// 5, alternating, 0.172 and 0.179 s against 0.181 and 0.136 s.
 const REROOT_STEPS: u64 = if cfg!(test) { 1 } else { 16 };
 
 const IS_SINK: u8 = 1;
@@ -650,7 +656,13 @@ where
         // (`push_short_paths`): every node whose residuals they change is
         // repaired below, and what they open (arcs back towards the source)
         // joins no tree to the other but through a node that changes trees,
-        // and so is grown again.
+        // and so is grown again. (Pulling flow as well from the unmarked
+        // source roots beside marked nodes with sink residual, and marking
+        // them, was measured and dropped: on coffee's 1.5 MP reused graph,
+        // one thread, it marked 15,116 more nodes and pushed 0.78 M more
+        // flow before the trees grew, and the solve took 0.143 and 0.139 s
+        // against 0.139 and 0.134 s, medians of 5, alternating: the main
+        // loop finds such two-node paths at once itself.)
         for &i in &marked {
             self.push_short_paths_from(topo, i, |n| n.flags & MARKED != 0)?;
         }

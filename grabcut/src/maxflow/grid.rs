@@ -922,6 +922,13 @@ const PARTS_MIN_ROWS: usize = 8;
 /// Rounds of a solve in parts: the first splits the grid in two; each later
 /// one splits it again, across the band that was still running when the
 /// other finished.
+///
+/// Reused solves take as many. On astronaut's 0.25 MP reused graph (two
+/// threads, two runs each, medians of 7) capping them at 2 or 3, or letting
+/// a band of the last round run to its end instead of stopping it, left the
+/// solve at 0.020-0.026 s, as with 8 (0.022 and 0.026 s): its serial join
+/// (4-10 ms, 139-193 arcs an augmentation) holds the paths across the last
+/// cut, whatever the rounds before it.
 const ROUNDS: usize = 8;
 /// How long, as a fraction of its own time, a band that is done waits for
 /// the other to finish before stopping it. On uniform grids the two bands end
