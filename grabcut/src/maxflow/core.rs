@@ -226,7 +226,7 @@ pub(crate) struct Core<C: Capacity, N = Vec<Node<C>>, R = Vec<C>> {
     queue: [(u32, u32); 2],
     orphans: VecDeque<u32>,
     /// The path being augmented, reused: (node, tree arc, its sister) per step.
-    path: Vec<(u32, u32, u32)>,
+    path: [Vec<(u32, u32, u32)>; 2],
     /// Nodes marked since the last solve.
     marked: Vec<u32>,
     time: u16,
@@ -260,7 +260,8 @@ impl<C: Capacity> Core<C> {
         self.nodes.capacity() * std::mem::size_of::<Node<C>>()
             + self.rcap.capacity() * std::mem::size_of::<C>()
             + self.orphans.capacity() * 4
-            + self.path.capacity() * std::mem::size_of::<(u32, u32, u32)>()
+            + (self.path[0].capacity() + self.path[1].capacity())
+                * std::mem::size_of::<(u32, u32, u32)>()
             + self.marked.capacity() * 4
     }
 
@@ -320,7 +321,7 @@ where
             rcap,
             queue: [(NONE, NONE); 2],
             orphans: VecDeque::new(),
-            path: Vec::new(),
+            path: [Vec::new(), Vec::new()],
             marked: Vec::new(),
             time,
             current: NONE,
@@ -788,9 +789,18 @@ where
                 // Keep i current: it may have more arcs to the other tree.
                 self.nodes[i as usize].next = i;
                 self.current = i;
-                self.augment(topo, middle)?;
-                self.adopt_all(topo);
-                work += self.path.len() as u64;
+                let mut rest = self.augment(topo, middle)?;
+                loop {
+                    self.adopt_all(topo);
+                    work += (self.path[0].len() + self.path[1].len()) as u64;
+                    match rest.filter(|at| self.adopted(at)) {
+                        Some(at) => {
+                            self.tick();
+                            rest = self.augment_rest(topo, at)?;
+                        }
+                        None => break,
+                    }
+                }
                 if work > work_limit {
                     work = 0;
                     self.reroot(topo);
@@ -927,9 +937,10 @@ where
     /// Augments the path through `middle` (an arc from the source tree to the
     /// sink tree) by its bottleneck. The path is walked once, its arcs noted in
     /// `path`; the update then runs over that list, whose steps do not depend on
-    /// one another (a second walk would chase the parents again).
-    fn augment<T: Topology>(&mut self, topo: &T, middle: u32) -> Result<()> {
-        let b = augment_path(
+    /// one another (a second walk would chase the parents again). Returns what
+    /// is left of the path for [`Core::augment_rest`].
+    fn augment<T: Topology>(&mut self, topo: &T, middle: u32) -> Result<Option<Rest<C>>> {
+        let (b, rest) = augment_path(
             topo,
             &mut self.nodes,
             &mut self.rcap,
@@ -938,7 +949,41 @@ where
             middle,
         );
         self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
-        Ok(())
+        Ok(rest)
+    }
+
+    /// Augments the path left over from the last augmentation, once the
+    /// lowest orphan on each side it saturated was adopted ([`Core::adopted`]):
+    /// the part below each such orphan is still a tree path, so only the way
+    /// up from the orphan to its new root is walked (see [`augment_path`]).
+    fn augment_rest<T: Topology>(&mut self, topo: &T, at: Rest<C>) -> Result<Option<Rest<C>>> {
+        let (nodes, rcap) = (&mut *self.nodes, &mut *self.rcap);
+        let mut b = at.left;
+        let mut roots = at.roots;
+        if at.node[0] != NONE {
+            let side = &mut self.path[0];
+            side.truncate(at.at[0]);
+            roots[0] = walk_to_root::<C, T, false>(topo, nodes, rcap, side, at.node[0], &mut b);
+            b = lesser(b, nodes[roots[0] as usize].tr);
+        }
+        if at.node[1] != NONE {
+            let side = &mut self.path[1];
+            side.truncate(at.at[1]);
+            roots[1] = walk_to_root::<C, T, true>(topo, nodes, rcap, side, at.node[1], &mut b);
+            b = lesser(b, nodes[roots[1] as usize].tr.neg());
+        }
+        let at = Rest { roots, ..at };
+        let rest = push_along(topo, nodes, rcap, &self.path, &mut self.orphans, at, b);
+        self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
+        Ok(rest)
+    }
+
+    /// Whether the lowest orphan on each side of the path `at` was adopted,
+    /// not freed: the path then goes on through it.
+    fn adopted(&self, at: &Rest<C>) -> bool {
+        at.node
+            .iter()
+            .all(|&n| n == NONE || self.nodes[n as usize].parent < ORPHAN)
     }
 
     /// Adopts or frees every orphan, those the adoptions orphan included.
@@ -1176,7 +1221,25 @@ fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
 /// compiler knows that writing one does not move another and need not load
 /// their bases again after every store (the likely reason, not read off the
 /// machine code, why this took the solver's instructions down 12-16 % on
-/// the GrabCut graphs: README). Returns the bottleneck.
+/// the GrabCut graphs: README). Returns the bottleneck, and what is left of
+/// the path ([`Rest`]) for [`Core::augment_rest`].
+///
+/// What is left: the update orphans every node whose link towards its
+/// terminal saturates, yet below the lowest such node on each side the path
+/// is still a tree path, and its middle arc may still be open. Once the
+/// adoptions re-hang those lowest orphans, the path goes on from them to
+/// their new roots, and only that part is walked; the update still runs
+/// over the whole path. Most augmentations are such continuations, often
+/// of a path whose root alone ran dry (in the reused solve of coffee's
+/// 1.5 MP iteration-2 graph, half the augmentations ended at a sink root).
+/// Counted on that graph, one thread (counters since removed): the reused
+/// solve made 152.8 k augmentations, 133.9 k of them continuations, and
+/// walked 2.49 M steps to update 11.48 M (before: 11.29 M steps, each
+/// walked); the fresh solve 315 k, 281.6 k, walking 8.0 M of 26.3 M. Times
+/// on the 2-core VM, the solve with and without it alternating in one
+/// process, medians of 15, `dyn_grabcut.py`'s four graphs: reused solves
+/// 0.82-0.88x (one thread) and 0.79-0.92x (two), fresh ones 0.81-0.90x and
+/// 0.78-0.93x.
 ///
 /// Two ways to cut the cost of these walks were measured and dropped. The
 /// graphs were `dyn_grabcut.py`'s four, on one thread, with the binaries
@@ -1195,52 +1258,137 @@ fn augment_path<C: Capacity, T: Topology>(
     topo: &T,
     nodes: &mut [Node<C>],
     rcap: &mut [C],
-    path: &mut Vec<(u32, u32, u32)>,
+    path: &mut [Vec<(u32, u32, u32)>; 2],
     orphans: &mut VecDeque<u32>,
     middle: u32,
-) -> C {
+) -> (C, Option<Rest<C>>) {
     let mid_s = topo.sister(middle);
-    path.clear();
+    path[0].clear();
+    path[1].clear();
     // 1. Bottleneck, and the path: (node, its tree arc, the arc's sister).
     let mut b = rcap[middle as usize];
     let source_root =
-        walk_to_root::<C, T, false>(topo, nodes, rcap, path, topo.head(mid_s), &mut b);
-    if nodes[source_root as usize].tr < b {
-        b = nodes[source_root as usize].tr;
-    }
-    let sink_start = path.len();
-    let sink_root = walk_to_root::<C, T, true>(topo, nodes, rcap, path, topo.head(middle), &mut b);
-    let sink_res = nodes[sink_root as usize].tr.neg();
-    if sink_res < b {
-        b = sink_res;
-    }
-    // 2. Augmentation. Arc pair sums were checked when set, so these cannot
-    // overflow. A node whose arc towards its terminal saturates is orphaned.
+        walk_to_root::<C, T, false>(topo, nodes, rcap, &mut path[0], topo.head(mid_s), &mut b);
+    b = lesser(b, nodes[source_root as usize].tr);
+    let sink_root =
+        walk_to_root::<C, T, true>(topo, nodes, rcap, &mut path[1], topo.head(middle), &mut b);
+    b = lesser(b, nodes[sink_root as usize].tr.neg());
+    let at = Rest {
+        left: C::ZERO,
+        middle,
+        roots: [source_root, sink_root],
+        at: [usize::MAX; 2],
+        node: [NONE; 2],
+    };
+    (b, push_along(topo, nodes, rcap, path, orphans, at, b))
+}
+
+/// What is left of an augmenting path after its update: the least residual
+/// of the part that stays a tree path, its middle arc and roots (source,
+/// sink), and per side (source, sink) the lowest node the update orphaned,
+/// `path[side][at]` or, if `at` is the side's length, the side's root
+/// (`NONE`: the side lost no link).
+#[derive(Clone, Copy)]
+struct Rest<C> {
+    left: C,
+    middle: u32,
+    roots: [u32; 2],
+    at: [usize; 2],
+    node: [u32; 2],
+}
+
+/// Pushes `b` along the path noted in `path` (see [`augment_path`]),
+/// orphaning every node whose link towards its terminal saturates. Returns
+/// what is left of the path ([`Rest`]) if its middle arc kept a residual and
+/// some link saturated.
+#[inline(always)]
+fn push_along<C: Capacity, T: Topology>(
+    topo: &T,
+    nodes: &mut [Node<C>],
+    rcap: &mut [C],
+    path: &[Vec<(u32, u32, u32)>; 2],
+    orphans: &mut VecDeque<u32>,
+    at: Rest<C>,
+    b: C,
+) -> Option<Rest<C>> {
+    let [source_root, sink_root] = at.roots;
+    let (middle, mid_s) = (at.middle, topo.sister(at.middle));
+    // Arc pair sums were checked when set, so these cannot overflow.
     rcap[mid_s as usize] = rcap[mid_s as usize].add(b);
     rcap[middle as usize] = rcap[middle as usize].sub(b);
-    for &(i, a, s) in &path[..sink_start] {
+    // Per side: where its first (lowest) saturated link is, and the least
+    // residual below it, from the middle arc on.
+    let mut first = [usize::MAX; 2];
+    let mut low = [C::ZERO; 2];
+    let mut least = rcap[middle as usize];
+    for (k, &(i, a, s)) in path[0].iter().enumerate() {
         rcap[a as usize] = rcap[a as usize].add(b);
         rcap[s as usize] = rcap[s as usize].sub(b);
         if rcap[s as usize] <= C::ZERO {
+            if first[0] == usize::MAX {
+                (first[0], low[0]) = (k, least);
+            }
             orphan_front(nodes, orphans, i);
         }
+        least = lesser(least, rcap[s as usize]);
     }
-    nodes[source_root as usize].tr = nodes[source_root as usize].tr.sub(b);
-    if nodes[source_root as usize].tr <= C::ZERO {
+    let source_tr = nodes[source_root as usize].tr.sub(b);
+    nodes[source_root as usize].tr = source_tr;
+    if source_tr <= C::ZERO {
+        if first[0] == usize::MAX {
+            (first[0], low[0]) = (path[0].len(), least);
+        }
         orphan_front(nodes, orphans, source_root);
     }
-    for &(i, a, s) in &path[sink_start..] {
+    let source_whole = lesser(least, source_tr);
+    least = rcap[middle as usize];
+    for (k, &(i, a, s)) in path[1].iter().enumerate() {
         rcap[s as usize] = rcap[s as usize].add(b);
         rcap[a as usize] = rcap[a as usize].sub(b);
         if rcap[a as usize] <= C::ZERO {
+            if first[1] == usize::MAX {
+                (first[1], low[1]) = (k, least);
+            }
             orphan_front(nodes, orphans, i);
         }
+        least = lesser(least, rcap[a as usize]);
     }
-    nodes[sink_root as usize].tr = nodes[sink_root as usize].tr.add(b);
-    if nodes[sink_root as usize].tr >= C::ZERO {
+    let sink_tr = nodes[sink_root as usize].tr.add(b);
+    nodes[sink_root as usize].tr = sink_tr;
+    if sink_tr >= C::ZERO {
+        if first[1] == usize::MAX {
+            (first[1], low[1]) = (path[1].len(), least);
+        }
         orphan_front(nodes, orphans, sink_root);
     }
-    b
+    let sink_whole = lesser(least, sink_tr.neg());
+    if rcap[middle as usize] <= C::ZERO || first == [usize::MAX; 2] {
+        return None;
+    }
+    // A side that lost no link keeps all of its residual, its root's too.
+    let kept = |j: usize, whole: C| {
+        if first[j] == usize::MAX {
+            whole
+        } else {
+            low[j]
+        }
+    };
+    let node = |j: usize| match first[j] {
+        usize::MAX => NONE,
+        k => path[j].get(k).map_or(at.roots[j], |e| e.0),
+    };
+    Some(Rest {
+        left: lesser(kept(0, source_whole), kept(1, sink_whole)),
+        at: first,
+        node: [node(0), node(1)],
+        ..at
+    })
+}
+
+/// The lesser of two capacities.
+#[inline(always)]
+fn lesser<C: Capacity>(a: C, b: C) -> C {
+    if b < a { b } else { a }
 }
 
 /// Walks from `i` up its tree to the root, noting each step in `path` (the
