@@ -225,7 +225,8 @@ pub(crate) struct Core<C: Capacity, N = Vec<Node<C>>, R = Vec<C>> {
     pub(crate) rcap: R,
     queue: [(u32, u32); 2],
     orphans: VecDeque<u32>,
-    /// The path being augmented, reused: (node, tree arc, its sister) per step.
+    /// The path being augmented, reused: per side (source tree, sink tree),
+    /// (node, tree arc, its sister) per step, from the middle arc up.
     path: [Vec<(u32, u32, u32)>; 2],
     /// Nodes marked since the last solve.
     marked: Vec<u32>,
