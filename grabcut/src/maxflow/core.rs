@@ -51,7 +51,11 @@ const TIME_LIMIT: u16 = if cfg!(test) { 300 } else { u16::MAX - 1 };
 /// that it rebuilds its trees once both solves' steps pass the limit (coffee
 /// 1.5 MP: iteration 1 ends 15.8 M steps past its rebuild, the reused solve
 /// takes 11.3 M of a 24.3 M limit), gained nothing: one thread, medians of
-/// 5, alternating, 0.172 and 0.179 s against 0.181 and 0.136 s.
+/// 5, alternating, 0.172 and 0.179 s against 0.181 and 0.136 s. Rebuilding
+/// the trees at the start of a reused solve, after the repair, left its paths
+/// as long (the same graph, one thread: 11.6 M steps against 11.3 M; the
+/// flow has that far to go, whatever the old trees' shape) and took
+/// 0.170-0.194 s against 0.136-0.161 s (five solves each, two runs).
 const REROOT_STEPS: u64 = if cfg!(test) { 1 } else { 16 };
 
 const IS_SINK: u8 = 1;
