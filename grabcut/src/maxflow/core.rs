@@ -1244,7 +1244,9 @@ fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
 /// on the 2-core VM, the solve with and without it alternating in one
 /// process, medians of 15, `dyn_grabcut.py`'s four graphs: reused solves
 /// 0.82-0.88x (one thread) and 0.79-0.92x (two), fresh ones 0.81-0.90x and
-/// 0.78-0.93x.
+/// 0.78-0.93x. `grasp segment` over the 34 GrabCut photos, one process a
+/// photo: 4.01-4.06 s in all against 4.61-4.63 s (two runs each, the
+/// binaries alternating), every mask the same.
 ///
 /// Two ways to cut the cost of these walks were measured and dropped. The
 /// graphs were `dyn_grabcut.py`'s four, on one thread, with the binaries
