@@ -668,7 +668,11 @@ where
         // one thread, it marked 15,116 more nodes and pushed 0.78 M more
         // flow before the trees grew, and the solve took 0.143 and 0.139 s
         // against 0.139 and 0.134 s, medians of 5, alternating: the main
-        // loop finds such two-node paths at once itself.)
+        // loop finds such two-node paths at once itself. Since paths are
+        // continued, `Core::augment_rest`, these short paths save no time
+        // either: without them the same graph took 0.113-0.130 s against
+        // 0.117-0.119 s, medians of 7 in four runs each, alternating. They
+        // are kept: dropping them gains nothing.)
         for &i in &marked {
             self.push_short_paths_from(topo, i, |n| n.flags & MARKED != 0)?;
         }
