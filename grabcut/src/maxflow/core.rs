@@ -671,7 +671,7 @@ where
         // loop finds such two-node paths at once itself. Since paths are
         // continued, `Core::augment_rest`, these short paths save no time
         // either: without them the same graph took 0.113-0.130 s against
-        // 0.117-0.119 s, medians of 7 in four runs each, alternating. They
+        // 0.116-0.119 s, medians of 7 in four runs each, alternating. They
         // are kept: dropping them gains nothing.)
         for &i in &marked {
             self.push_short_paths_from(topo, i, |n| n.flags & MARKED != 0)?;
