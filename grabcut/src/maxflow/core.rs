@@ -669,7 +669,7 @@ where
         // flow before the trees grew, and the solve took 0.143 and 0.139 s
         // against 0.139 and 0.134 s, medians of 5, alternating: the main
         // loop finds such two-node paths at once itself. Since paths are
-        // continued, `Core::augment_rest`, these short paths save no time
+        // continued (`augment_path`), these short paths save no time
         // either: without them the same graph took 0.113-0.130 s against
         // 0.116-0.119 s, medians of 7 in four runs each, alternating. They
         // are kept: dropping them gains nothing.)
@@ -790,25 +790,22 @@ where
             }
             let middle = self.grow(topo, i);
             if middle != NONE {
-                // A new stamp for the adoption ahead (BK 3.04 takes one after
-                // every growth step; only the adoptions need them, and
-                // fewer stamps mean fewer resets at the wrap of the 16-bit
-                // clock, each a pass over every node).
-                self.tick();
                 // Keep i current: it may have more arcs to the other tree.
                 self.nodes[i as usize].next = i;
                 self.current = i;
-                let mut rest = self.augment(topo, middle)?;
-                loop {
+                // The path through `middle`, then what is left of it while the
+                // lowest orphans it leaves are adopted ([`augment_path`]).
+                let mut next = Some(Rest::through(topo, &self.rcap, middle));
+                while let Some(at) = next {
+                    // A new stamp for the adoption ahead (BK 3.04 takes one
+                    // after every growth step; only the adoptions need them,
+                    // and fewer stamps mean fewer resets at the wrap of the
+                    // 16-bit clock, each a pass over every node).
+                    self.tick();
+                    let rest = self.augment(topo, at)?;
                     self.adopt_all(topo);
                     work += (self.path[0].len() + self.path[1].len()) as u64;
-                    match rest.filter(|at| self.adopted(at)) {
-                        Some(at) => {
-                            self.tick();
-                            rest = self.augment_rest(topo, at)?;
-                        }
-                        None => break,
-                    }
+                    next = rest.filter(|r| self.adopted(r));
                 }
                 if work > work_limit {
                     work = 0;
@@ -943,46 +940,17 @@ where
         NONE
     }
 
-    /// Augments the path through `middle` (an arc from the source tree to the
-    /// sink tree) by its bottleneck. The path is walked once, its arcs noted in
-    /// `path`; the update then runs over that list, whose steps do not depend on
-    /// one another (a second walk would chase the parents again). Returns what
-    /// is left of the path for [`Core::augment_rest`].
-    fn augment<T: Topology>(&mut self, topo: &T, middle: u32) -> Result<Option<Rest<C>>> {
+    /// Augments the path `at` by its bottleneck ([`augment_path`]), adding it
+    /// to the flow; returns what is left of the path.
+    fn augment<T: Topology>(&mut self, topo: &T, at: Rest<C>) -> Result<Option<Rest<C>>> {
         let (b, rest) = augment_path(
             topo,
             &mut self.nodes,
             &mut self.rcap,
             &mut self.path,
             &mut self.orphans,
-            middle,
+            at,
         );
-        self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
-        Ok(rest)
-    }
-
-    /// Augments the path left over from the last augmentation, once the
-    /// lowest orphan on each side it saturated was adopted ([`Core::adopted`]):
-    /// the part below each such orphan is still a tree path, so only the way
-    /// up from the orphan to its new root is walked (see [`augment_path`]).
-    fn augment_rest<T: Topology>(&mut self, topo: &T, at: Rest<C>) -> Result<Option<Rest<C>>> {
-        let (nodes, rcap) = (&mut *self.nodes, &mut *self.rcap);
-        let mut b = at.left;
-        let mut roots = at.roots;
-        if at.node[0] != NONE {
-            let side = &mut self.path[0];
-            side.truncate(at.at[0]);
-            roots[0] = walk_to_root::<C, T, false>(topo, nodes, rcap, side, at.node[0], &mut b);
-            b = lesser(b, nodes[roots[0] as usize].tr);
-        }
-        if at.node[1] != NONE {
-            let side = &mut self.path[1];
-            side.truncate(at.at[1]);
-            roots[1] = walk_to_root::<C, T, true>(topo, nodes, rcap, side, at.node[1], &mut b);
-            b = lesser(b, nodes[roots[1] as usize].tr.neg());
-        }
-        let at = Rest { roots, ..at };
-        let rest = push_along(topo, nodes, rcap, &self.path, &mut self.orphans, at, b);
         self.flow = C::flow_add(self.flow, b).ok_or_else(flow_overflow::<C>)?;
         Ok(rest)
     }
@@ -1231,7 +1199,7 @@ fn orphan_rear<C>(nodes: &mut [Node<C>], orphans: &mut VecDeque<u32>, i: u32) {
 /// their bases again after every store (the likely reason, not read off the
 /// machine code, why this took the solver's instructions down 12-16 % on
 /// the GrabCut graphs: README). Returns the bottleneck, and what is left of
-/// the path ([`Rest`]) for [`Core::augment_rest`].
+/// the path ([`Rest`]).
 ///
 /// What is left: the update orphans every node whose link towards its
 /// terminal saturates, yet below the lowest such node on each side the path
@@ -1271,26 +1239,23 @@ fn augment_path<C: Capacity, T: Topology>(
     rcap: &mut [C],
     path: &mut [Vec<(u32, u32, u32)>; 2],
     orphans: &mut VecDeque<u32>,
-    middle: u32,
+    at: Rest<C>,
 ) -> (C, Option<Rest<C>>) {
-    let mid_s = topo.sister(middle);
-    path[0].clear();
-    path[1].clear();
-    // 1. Bottleneck, and the path: (node, its tree arc, the arc's sister).
-    let mut b = rcap[middle as usize];
-    let source_root =
-        walk_to_root::<C, T, false>(topo, nodes, rcap, &mut path[0], topo.head(mid_s), &mut b);
-    b = lesser(b, nodes[source_root as usize].tr);
-    let sink_root =
-        walk_to_root::<C, T, true>(topo, nodes, rcap, &mut path[1], topo.head(middle), &mut b);
-    b = lesser(b, nodes[sink_root as usize].tr.neg());
-    let at = Rest {
-        left: C::ZERO,
-        middle,
-        roots: [source_root, sink_root],
-        at: [usize::MAX; 2],
-        node: [NONE; 2],
-    };
+    // 1. Bottleneck, and the path's new part: (node, its tree arc, the arc's
+    // sister) per step, from each side's lowest orphan up to its root.
+    let (mut b, mut roots) = (at.left, at.roots);
+    if at.node[0] != NONE {
+        path[0].truncate(at.at[0]);
+        roots[0] = walk_to_root::<C, T, false>(topo, nodes, rcap, &mut path[0], at.node[0], &mut b);
+        b = lesser(b, nodes[roots[0] as usize].tr);
+    }
+    if at.node[1] != NONE {
+        path[1].truncate(at.at[1]);
+        roots[1] = walk_to_root::<C, T, true>(topo, nodes, rcap, &mut path[1], at.node[1], &mut b);
+        b = lesser(b, nodes[roots[1] as usize].tr.neg());
+    }
+    // 2. Augmentation.
+    let at = Rest { roots, ..at };
     (b, push_along(topo, nodes, rcap, path, orphans, at, b))
 }
 
@@ -1306,6 +1271,20 @@ struct Rest<C> {
     roots: [u32; 2],
     at: [usize; 2],
     node: [u32; 2],
+}
+
+impl<C: Capacity> Rest<C> {
+    /// A whole path, through `middle`: nothing of it is known yet, as if
+    /// the middle arc's two ends had just been orphaned and adopted.
+    fn through<T: Topology>(topo: &T, rcap: &[C], middle: u32) -> Self {
+        Self {
+            left: rcap[middle as usize],
+            middle,
+            roots: [NONE; 2],
+            at: [0; 2],
+            node: [topo.head(topo.sister(middle)), topo.head(middle)],
+        }
+    }
 }
 
 /// Pushes `b` along the path noted in `path` (see [`augment_path`]),

@@ -1082,11 +1082,11 @@ impl<C: Capacity> GridGraph<C> {
     /// again a session later: 65-156 ms of 291-397).
     ///
     /// What two threads gain is bounded by the cores more than by the split.
-    /// Traced on coffee's 1.5 MP reused graph (before paths were continued,
-    /// [`Core::augment_rest`]): the first round's two bands made 69.6 k and
-    /// 84.5 k augmentations and 6.5 M and 5.5 M path steps, as the whole
-    /// grid on one thread does between them (152 k, 11.3 M), and the join
-    /// next to nothing (0.3-0.5 ms); yet each band took 0.09-0.11 s, while
+    /// Traced on coffee's 1.5 MP reused graph (before augmenting paths were
+    /// continued, `augment_path` in `core.rs`): the first round's two bands
+    /// made 69.6 k and 84.5 k augmentations and 6.5 M and 5.5 M path steps,
+    /// about what the whole grid takes on one thread (152 k, 11.3 M), and
+    /// the join next to nothing (0.3-0.5 ms); yet each band took 0.09-0.11 s, while
     /// the whole took 0.13-0.19 s on one thread. A band runs at 0.6-0.7 of
     /// one thread's speed while the other runs beside it, presumably for the
     /// memory the two cores share.
